@@ -1,0 +1,23 @@
+// pivotcpp._core: the pybind11 module. One bind_<area>.cpp per area; no logic here.
+#include <pybind11/pybind11.h>
+
+#include "pivot/version.hpp"
+
+namespace py = pybind11;
+
+namespace pivot::bindings {
+void bind_model(py::module_& m);
+void bind_qp(py::module_& m);
+void bind_mpc(py::module_& m);
+}  // namespace pivot::bindings
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "pivotcpp's C++ core: model, qp, mpc";
+  m.def("version", &pivot::version, "The C++ library's version string.");
+  auto model = m.def_submodule("model", "The object: polyhedron, inertia, rotations");
+  pivot::bindings::bind_model(model);
+  auto qp = m.def_submodule("qp", "Our header-only dense QP solver");
+  pivot::bindings::bind_qp(qp);
+  auto mpc = m.def_submodule("mpc", "The pivot MPC (the paper's Section III)");
+  pivot::bindings::bind_mpc(mpc);
+}

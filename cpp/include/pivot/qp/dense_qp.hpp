@@ -1,0 +1,603 @@
+#pragma once
+// pivot::qp — our header-only dense QP solver.
+//
+//   minimise  1/2 x'Hx + g'x   subject to   l <= Cx <= u          (H symmetric positive definite)
+//
+// A dual active-set method (Goldfarb & Idnani, 1983) written in range-space form: instead of
+// GI's n x n matrix J = L^-T Q it keeps, for the active rows A (each a_j = +-c_i so that the
+// active side reads a_j'x <= b_j),
+//   Y = L^-1 A'          (n x q, L the Cholesky factor of H = L L'),
+//   M = Y'Y = A H^-1 A'  (q x q, held as its Cholesky factor R, M = R R'),
+// which are updated by one column / one row per added or dropped constraint. Every iterate x
+// minimises the objective on the active rows taken as equalities, with multipliers that are
+// non-negative for inequalities (dual feasible); each step adds the most violated row, taking
+// partial steps and dropping rows whose multipliers would turn negative. The method ends in
+// finitely many steps at the exact solution, or proves the problem infeasible when a violated
+// row is a combination of active ones and no active multiplier can give way.
+//
+// Warm start: the previous solve's active set is re-imposed (rows now dependent are skipped),
+// the equality-constrained problem on it is solved at once, and rows with negative multipliers
+// are dropped until the point is dual feasible; GI then continues from there. When the active
+// set does not change between solves, as along a controller's run, a solve is one Cholesky
+// factorisation of H, one triangular solve with the active rows and a q x q factorisation.
+//
+// All buffers are sized at construction; solve() allocates nothing and never throws.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace pivot::qp {
+
+/// The outcome of a solve.
+enum class Status {
+  kSolved = 0,     ///< x is optimal: primal feasible within primal_tol, multipliers dual feasible.
+  kMaxIterations,  ///< stopped after settings.max_iterations active-set changes; x is the last iterate.
+  kInfeasible,     ///< no x satisfies l <= Cx <= u (a violated row depends on active ones).
+  kBadInput,       ///< wrong sizes, NaN/Inf in H, g or C, l > u, or H not positive definite.
+  kNotSolved,      ///< solve() has not been called yet.
+};
+
+inline const char* to_string(Status status) noexcept {
+  switch (status) {
+    case Status::kSolved:
+      return "solved";
+    case Status::kMaxIterations:
+      return "max_iterations";
+    case Status::kInfeasible:
+      return "infeasible";
+    case Status::kBadInput:
+      return "bad_input";
+    case Status::kNotSolved:
+      return "not_solved";
+  }
+  return "unknown";
+}
+
+/// Why the last solve returned kBadInput (kNone otherwise).
+enum class InputError {
+  kNone = 0,
+  kShape,          ///< an argument's size differs from the solver's (n, m)
+  kNonFinite,      ///< NaN or Inf in H, g or C, or NaN in l or u
+  kBoundsOrder,    ///< l_i > u_i for some row, or l_i = +inf, or u_i = -inf
+  kNotPositiveDefinite,  ///< the Cholesky factorisation of H failed
+};
+
+inline const char* to_string(InputError error) noexcept {
+  switch (error) {
+    case InputError::kNone:
+      return "none";
+    case InputError::kShape:
+      return "argument sizes do not match the solver's (n, m)";
+    case InputError::kNonFinite:
+      return "NaN or Inf in H, g or C (or NaN in l, u)";
+    case InputError::kBoundsOrder:
+      return "a row has l > u (or l = +inf, or u = -inf)";
+    case InputError::kNotPositiveDefinite:
+      return "H is not positive definite";
+  }
+  return "unknown";
+}
+
+struct Settings {
+  /// Active-set changes (adds + drops) allowed per solve.
+  int max_iterations = 1000;
+  /// A row counts as violated when it exceeds its bound by more than primal_tol * max(1, |bound|).
+  double primal_tol = 1e-10;
+  /// A new active row is taken as dependent on the active ones when the squared norm of its
+  /// component outside their span is below dependency_tol times its squared norm.
+  double dependency_tol = 1e-11;
+  /// Start from the previous solve's active set.
+  bool warm_start = true;
+  /// Bounds at or beyond this magnitude count as absent (as do +-inf).
+  double infinity = 1e20;
+};
+
+/// A solve's outcome as values (copies; for Python and tests, not the hot path).
+struct Result {
+  Status status = Status::kNotSolved;
+  InputError input_error = InputError::kNone;
+  Eigen::VectorXd x;
+  Eigen::VectorXd multipliers;
+  int iterations = 0;
+  double objective = 0.0;
+  int active_set_size = 0;
+  bool warm_started = false;
+};
+
+class DenseQp {
+ public:
+  using Index = Eigen::Index;
+  using MatrixXd = Eigen::MatrixXd;
+  using VectorXd = Eigen::VectorXd;
+  using VectorXi = Eigen::VectorXi;
+
+  /// A solver for problems with n variables and m constraint rows (m may be 0).
+  explicit DenseQp(Index n, Index m, Settings settings = {})
+      : n_(n), m_(m), settings_(settings) {
+    if (n <= 0) {
+      throw std::invalid_argument("pivot::qp::DenseQp: n (number of variables) must be positive, got " +
+                                  std::to_string(n));
+    }
+    if (m < 0) {
+      throw std::invalid_argument("pivot::qp::DenseQp: m (number of constraint rows) must be >= 0, got " +
+                                  std::to_string(m));
+    }
+    if (settings.max_iterations <= 0) {
+      throw std::invalid_argument("pivot::qp::DenseQp: settings.max_iterations must be positive, got " +
+                                  std::to_string(settings.max_iterations));
+    }
+    if (!(settings.primal_tol > 0.0) || !(settings.dependency_tol > 0.0) ||
+        !(settings.dependency_tol < 1.0)) {
+      throw std::invalid_argument(
+          "pivot::qp::DenseQp: settings.primal_tol must be > 0 and settings.dependency_tol in (0, 1)");
+    }
+    const Index max_active = n;  // active rows are linearly independent
+    llt_ = Eigen::LLT<MatrixXd>(n);
+    x_.setZero(n);
+    x_unc_.setZero(n);
+    g_.setZero(n);
+    y_new_.setZero(n);
+    z_.setZero(n);
+    Y_.setZero(n, max_active);
+    R_.setZero(max_active, max_active);
+    lambda_.setZero(max_active);
+    dlambda_.setZero(max_active);
+    v_.setZero(max_active);
+    rhs_.setZero(max_active);
+    active_row_.setZero(max_active);
+    active_side_.setZero(max_active);
+    warm_row_.setZero(max_active);
+    warm_side_.setZero(max_active);
+    cand_row_.setZero(max_active);
+    cand_side_.setZero(max_active);
+    cand_accepted_.setZero(max_active);
+    gram_.setZero(max_active, max_active);
+    cross_.setZero(max_active, max_active);
+    is_active_.setZero(std::max<Index>(m, 1));
+    slack_.setZero(std::max<Index>(m, 1));
+    multipliers_.setZero(m);
+  }
+
+  /// Solves the problem; allocates nothing. See Status for the outcomes.
+  Status solve(const Eigen::Ref<const MatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
+               const Eigen::Ref<const MatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
+               const Eigen::Ref<const VectorXd>& u) noexcept {
+    iterations_ = 0;
+    warm_started_ = false;
+    input_error_ = check_input(H, g, C, l, u);
+    if (input_error_ != InputError::kNone) return finish(Status::kBadInput);
+
+    llt_.compute(H);
+    if (llt_.info() != Eigen::Success) {
+      input_error_ = InputError::kNotPositiveDefinite;
+      return finish(Status::kBadInput);
+    }
+    g_ = g;
+    // Unconstrained minimiser x_unc = -H^-1 g.
+    x_unc_ = -g;
+    lower().solveInPlace(x_unc_);
+    lower().transpose().solveInPlace(x_unc_);
+
+    q_ = 0;
+    is_active_.setZero();
+    if (!start(C, l, u)) return finish(Status::kInfeasible);
+
+    // Goldfarb-Idnani main loop: add the most violated row until none is left.
+    while (true) {
+      slack_.head(m_).noalias() = C * x_;
+      Index p = -1;
+      int side = 0;
+      double worst = 0.0;
+      for (Index i = 0; i < m_; ++i) {
+        if (is_active_[i]) continue;
+        const double s = slack_[i];
+        if (has_upper(u[i])) {
+          const double viol = (s - u[i]) / std::max(1.0, std::abs(u[i]));
+          if (viol > settings_.primal_tol && viol > worst) {
+            worst = viol;
+            p = i;
+            side = +1;
+          }
+        }
+        if (has_lower(l[i])) {
+          const double viol = (l[i] - s) / std::max(1.0, std::abs(l[i]));
+          if (viol > settings_.primal_tol && viol > worst) {
+            worst = viol;
+            p = i;
+            side = -1;
+          }
+        }
+      }
+      if (p < 0) return finish(Status::kSolved);
+      // An equality row (l == u) enters with the side it is violated on and a free multiplier.
+      const bool equality = is_equality(l[p], u[p]);
+      const Status st = add_constraint(C, l, u, p, side, equality);
+      if (st != Status::kSolved) return finish(st);
+    }
+  }
+
+  /// Throws std::invalid_argument naming the first argument whose shape does not fit (n, m),
+  /// with the expected and the actual shape. For configure-time checks and bindings; solve()
+  /// itself reports a shape mismatch as kBadInput.
+  void check_shapes(const Eigen::Ref<const MatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
+                    const Eigen::Ref<const MatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
+                    const Eigen::Ref<const VectorXd>& u) const {
+    auto shape = [](Index r, Index c) {
+      return "(" + std::to_string(r) + ", " + std::to_string(c) + ")";
+    };
+    auto fail = [](const char* name, const std::string& expected, const std::string& actual) {
+      throw std::invalid_argument(std::string("pivot::qp: ") + name + " has shape " + actual +
+                                  ", expected " + expected +
+                                  " (the solver was built for n variables and m rows)");
+    };
+    if (H.rows() != n_ || H.cols() != n_) fail("H", shape(n_, n_), shape(H.rows(), H.cols()));
+    if (g.size() != n_) fail("g", "(" + std::to_string(n_) + ",)", "(" + std::to_string(g.size()) + ",)");
+    if (C.rows() != m_ || (m_ > 0 && C.cols() != n_)) fail("C", shape(m_, n_), shape(C.rows(), C.cols()));
+    if (l.size() != m_) fail("l", "(" + std::to_string(m_) + ",)", "(" + std::to_string(l.size()) + ",)");
+    if (u.size() != m_) fail("u", "(" + std::to_string(m_) + ",)", "(" + std::to_string(u.size()) + ",)");
+  }
+
+  /// The last solve as values.
+  Result result() const {
+    Result r;
+    r.status = status_;
+    r.input_error = input_error_;
+    r.x = x_;
+    r.multipliers = multipliers_;
+    r.iterations = iterations_;
+    r.objective = objective_;
+    r.active_set_size = static_cast<int>(q_);
+    r.warm_started = warm_started_;
+    return r;
+  }
+
+  // --- results ---
+  const VectorXd& x() const noexcept { return x_; }
+  /// Multipliers y (m): Hx + g + C'y = 0; y_i > 0 when row i is at its upper bound, < 0 at its lower.
+  const VectorXd& multipliers() const noexcept { return multipliers_; }
+  int iterations() const noexcept { return iterations_; }
+  Status status() const noexcept { return status_; }
+  InputError input_error() const noexcept { return input_error_; }
+  double objective() const noexcept { return objective_; }
+  /// Rows active at the solution (their count).
+  int active_set_size() const noexcept { return static_cast<int>(q_); }
+  /// Whether the last solve started from the previous active set.
+  bool warm_started() const noexcept { return warm_started_; }
+  /// Forget the previous active set: the next solve starts cold.
+  void reset_warm_start() noexcept { warm_count_ = 0; }
+  Index n() const noexcept { return n_; }
+  Index m() const noexcept { return m_; }
+  const Settings& settings() const noexcept { return settings_; }
+
+ private:
+  using LowerView = Eigen::TriangularView<const MatrixXd, Eigen::Lower>;
+  const LowerView lower() const { return LowerView(llt_.matrixLLT()); }
+
+  bool has_upper(double b) const noexcept { return b < settings_.infinity; }
+  bool has_lower(double b) const noexcept { return b > -settings_.infinity; }
+  static bool is_equality(double lo, double hi) noexcept { return lo == hi; }
+
+  InputError check_input(const Eigen::Ref<const MatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
+                         const Eigen::Ref<const MatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
+                         const Eigen::Ref<const VectorXd>& u) const noexcept {
+    if (H.rows() != n_ || H.cols() != n_ || g.size() != n_ || C.rows() != m_ ||
+        (m_ > 0 && C.cols() != n_) || l.size() != m_ || u.size() != m_) {
+      return InputError::kShape;
+    }
+    if (!H.allFinite() || !g.allFinite() || !C.allFinite()) return InputError::kNonFinite;
+    for (Index i = 0; i < m_; ++i) {
+      if (std::isnan(l[i]) || std::isnan(u[i])) return InputError::kNonFinite;
+      if (l[i] > u[i] || l[i] == std::numeric_limits<double>::infinity() ||
+          u[i] == -std::numeric_limits<double>::infinity()) {
+        return InputError::kBoundsOrder;
+      }
+    }
+    return InputError::kNone;
+  }
+
+  // The active side of row i as a_j'x <= b_j: a_j = side * c_i, b_j = side * bound.
+  static double side_bound(double lo, double hi, int side) noexcept {
+    return side > 0 ? hi : -lo;
+  }
+
+  /// The initial dual-feasible point: equality rows first, then (warm) the previous active set.
+  bool start(const Eigen::Ref<const MatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
+             const Eigen::Ref<const VectorXd>& u) noexcept {
+    x_ = x_unc_;
+    // Equality rows are always active; they enter by full steps (their multipliers are free).
+    for (Index i = 0; i < m_; ++i) {
+      if (!is_equality(l[i], u[i])) continue;
+      const double s = C.row(i).dot(x_) - u[i];
+      const Status st = add_constraint(C, l, u, i, s >= 0.0 ? +1 : -1, /*equality=*/true);
+      if (st == Status::kInfeasible) return false;
+      if (st != Status::kSolved) return true;  // iteration cap: the loop reports it
+    }
+    if (!settings_.warm_start || warm_count_ == 0) return true;
+
+    // Warm start: impose the previous inequality rows as equalities. Their columns L^-1 a_j are
+    // computed in one triangular solve and their Gram matrix in one product; a left-looking
+    // Cholesky then takes them in order, skipping rows that depend on those before.
+    const Index q_eq = q_;
+    Index n_cand = 0;
+    for (Index k = 0; k < warm_count_ && q_eq + n_cand < n_; ++k) {
+      const Index i = warm_row_[k];
+      const int side = warm_side_[k];
+      if (i >= m_ || is_active_[i] || is_equality(l[i], u[i])) continue;
+      if (side > 0 ? !has_upper(u[i]) : !has_lower(l[i])) continue;
+      Y_.col(q_eq + n_cand) = side * C.row(i).transpose();
+      cand_row_[n_cand] = static_cast<int>(i);
+      cand_side_[n_cand] = side;
+      ++n_cand;
+    }
+    if (n_cand == 0) return true;
+    {
+      auto Yc = Y_.middleCols(q_eq, n_cand);
+      lower().solveInPlace(Yc);
+      gram_.topLeftCorner(n_cand, n_cand).template triangularView<Eigen::Lower>() =
+          Yc.transpose() * Yc;
+      if (q_eq > 0) cross_.topLeftCorner(q_eq, n_cand).noalias() = Y_.leftCols(q_eq).transpose() * Yc;
+    }
+    Index accepted = 0;
+    for (Index c = 0; c < n_cand; ++c) {
+      v_.head(q_eq) = cross_.col(c).head(q_eq);
+      for (Index k = 0; k < accepted; ++k) {
+        const Index a = cand_accepted_[k];
+        v_[q_eq + k] = gram_(std::max(a, c), std::min(a, c));
+      }
+      R_.topLeftCorner(q_, q_).template triangularView<Eigen::Lower>().solveInPlace(v_.head(q_));
+      const double norm2 = gram_(c, c);
+      const double delta = norm2 - v_.head(q_).squaredNorm();
+      if (!(q_ < n_ && norm2 > 0.0 && delta > settings_.dependency_tol * norm2)) continue;
+      if (q_ != q_eq + c) Y_.col(q_) = Y_.col(q_eq + c);
+      y_new_ = Y_.col(q_);
+      append_active(cand_row_[c], cand_side_[c], delta);
+      cand_accepted_[accepted++] = static_cast<int>(c);
+    }
+    if (q_ == q_eq) return true;
+    warm_started_ = true;
+    // Multipliers of the equality-constrained problem: M lambda = A x_unc - b.
+    while (true) {
+      for (Index j = 0; j < q_; ++j) {
+        const Index i = active_row_[j];
+        const int side = active_side_[j];
+        rhs_[j] = side * C.row(i).dot(x_unc_) - side_bound(l[i], u[i], side);
+      }
+      solve_m(rhs_, lambda_);
+      Index worst = -1;
+      double most_negative = 0.0;
+      for (Index j = q_eq; j < q_; ++j) {
+        if (lambda_[j] < most_negative) {
+          most_negative = lambda_[j];
+          worst = j;
+        }
+      }
+      if (worst < 0) break;
+      drop_active(worst);
+    }
+    // x = x_unc - L^-T Y lambda.
+    z_.noalias() = Y_.leftCols(q_) * lambda_.head(q_);
+    lower().transpose().solveInPlace(z_);
+    x_ = x_unc_ - z_;
+    return true;
+  }
+
+  /// y_new_ = L^-1 (side * c_i).
+  void load_row(const Eigen::Ref<const MatrixXd>& C, Index i, int side) noexcept {
+    y_new_ = side * C.row(i).transpose();
+    lower().solveInPlace(y_new_);
+  }
+
+  /// For the candidate y_new_: v_ = R^-1 Y'y_new_ and delta = |y_new_|^2 - |v_|^2 (the part of
+  /// the new row outside the active rows' span, in the H^-1 metric). False when dependent.
+  bool schur(double& delta) noexcept {
+    const double norm2 = y_new_.squaredNorm();
+    if (q_ > 0) {
+      v_.head(q_).noalias() = Y_.leftCols(q_).transpose() * y_new_;
+      R_.topLeftCorner(q_, q_).template triangularView<Eigen::Lower>().solveInPlace(v_.head(q_));
+      delta = norm2 - v_.head(q_).squaredNorm();
+    } else {
+      delta = norm2;
+    }
+    // n independent rows span everything: the new one depends on them whatever delta says.
+    return q_ < n_ && delta > settings_.dependency_tol * norm2 && norm2 > 0.0;
+  }
+
+  /// Appends the row whose y_new_, v_ and delta were just computed.
+  void append_active(Index i, int side, double delta) noexcept {
+    Y_.col(q_) = y_new_;
+    R_.row(q_).head(q_) = v_.head(q_).transpose();
+    R_(q_, q_) = std::sqrt(delta);
+    active_row_[q_] = static_cast<int>(i);
+    active_side_[q_] = side;
+    lambda_[q_] = 0.0;
+    is_active_[i] = 1;
+    ++q_;
+  }
+
+  /// Removes active entry j: shifts Y and the multipliers, restores R to lower-triangular form
+  /// with Givens rotations on column pairs (the rows below j gained a super-diagonal entry).
+  void drop_active(Index j) noexcept {
+    is_active_[active_row_[j]] = 0;
+    const Index tail = q_ - 1 - j;
+    if (tail > 0) {
+      for (Index c = j; c < q_ - 1; ++c) {
+        Y_.col(c) = Y_.col(c + 1);
+        lambda_[c] = lambda_[c + 1];
+        active_row_[c] = active_row_[c + 1];
+        active_side_[c] = active_side_[c + 1];
+      }
+      // Delete row j of R (rows j+1.. move up); R is then lower Hessenberg in columns j..q-1.
+      for (Index r = j; r < q_ - 1; ++r) R_.row(r).head(q_) = R_.row(r + 1).head(q_);
+      for (Index k = j; k < q_ - 1; ++k) {
+        // Zero R(k, k+1) by rotating columns k and k+1 (an orthogonal map from the right keeps
+        // R R'); only rows k..q-2 have entries there.
+        const double a = R_(k, k);
+        const double b = R_(k, k + 1);
+        const double r = std::hypot(a, b);
+        const double c = a / r;
+        const double s = b / r;
+        for (Index i = k; i < q_ - 1; ++i) {
+          const double ri = R_(i, k);
+          const double ri1 = R_(i, k + 1);
+          R_(i, k) = c * ri + s * ri1;
+          R_(i, k + 1) = -s * ri + c * ri1;
+        }
+        R_(k, k + 1) = 0.0;
+      }
+    }
+    R_.row(q_ - 1).head(q_).setZero();
+    R_.col(q_ - 1).head(q_).setZero();
+    --q_;
+  }
+
+  /// out = M^-1 in, M = R R'.
+  void solve_m(const VectorXd& in, VectorXd& out) noexcept {
+    out.head(q_) = in.head(q_);
+    auto R = R_.topLeftCorner(q_, q_).template triangularView<Eigen::Lower>();
+    R.solveInPlace(out.head(q_));
+    R.transpose().solveInPlace(out.head(q_));
+  }
+
+  /// One Goldfarb-Idnani add: moves along the dual ray of row p (side `side`) until p holds with
+  /// equality, dropping active rows whose multipliers reach zero on the way.
+  Status add_constraint(const Eigen::Ref<const MatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
+                        const Eigen::Ref<const VectorXd>& u, Index p, int side,
+                        bool equality) noexcept {
+    const double b = side_bound(l[p], u[p], side);
+    load_row(C, p, side);
+    double lambda_p = 0.0;  // the new row's multiplier, grown along the partial steps
+    while (true) {
+      if (++iterations_ > settings_.max_iterations) return Status::kMaxIterations;
+      double delta = 0.0;
+      const bool independent = schur(delta);
+      // Dual direction: d lambda_A = -M^-1 Y' y_new = -R^-T v.
+      if (q_ > 0) {
+        dlambda_.head(q_) = -v_.head(q_);
+        R_.topLeftCorner(q_, q_).template triangularView<Eigen::Lower>().transpose().solveInPlace(
+            dlambda_.head(q_));
+      }
+      // Largest step before an active inequality's multiplier reaches zero.
+      double t_dual = std::numeric_limits<double>::infinity();
+      Index blocking = -1;
+      for (Index j = 0; j < q_; ++j) {
+        if (is_equality(l[active_row_[j]], u[active_row_[j]])) continue;
+        if (dlambda_[j] < 0.0) {
+          const double t = lambda_[j] / -dlambda_[j];
+          if (t < t_dual) {
+            t_dual = t;
+            blocking = j;
+          }
+        }
+      }
+      const double violation = side * C.row(p).dot(x_) - b;
+      double t_full = std::numeric_limits<double>::infinity();
+      if (independent) t_full = std::max(0.0, violation) / delta;
+      if (!independent && equality && std::abs(violation) <= settings_.primal_tol * std::max(1.0, std::abs(b))) {
+        return Status::kSolved;  // a consistent, dependent equality row: nothing to add
+      }
+      if (!independent && blocking < 0) return Status::kInfeasible;
+      const double t = std::min(t_dual, t_full);
+      // Primal direction: dx = -L^-T (y_new + Y d lambda) (only when independent; a dependent
+      // row moves the multipliers alone).
+      if (independent && t > 0.0) {
+        z_ = y_new_;
+        if (q_ > 0) z_.noalias() += Y_.leftCols(q_) * dlambda_.head(q_);
+        lower().transpose().solveInPlace(z_);
+        x_.noalias() -= t * z_;
+      }
+      if (q_ > 0 && t > 0.0) lambda_.head(q_) += t * dlambda_.head(q_);
+      lambda_p += t;
+      if (t_full <= t_dual) {
+        // Full step: p joins the active set. v_ and delta belong to the current active set.
+        append_active(p, side, delta);
+        lambda_[q_ - 1] = lambda_p;
+        return Status::kSolved;
+      }
+      // Partial step: drop the blocking row and try again with p.
+      lambda_[blocking] = 0.0;
+      drop_active(blocking);
+      ++iterations_;
+    }
+  }
+
+  Status finish(Status status) noexcept {
+    status_ = status;
+    multipliers_.setZero();
+    if (status == Status::kBadInput) {
+      q_ = 0;
+      objective_ = std::numeric_limits<double>::quiet_NaN();
+      return status;
+    }
+    for (Index j = 0; j < q_; ++j) multipliers_[active_row_[j]] = active_side_[j] * lambda_[j];
+    if (status == Status::kSolved || status == Status::kMaxIterations) {
+      // Remember the active set for the next warm start.
+      warm_count_ = q_;
+      warm_row_.head(q_) = active_row_.head(q_);
+      warm_side_.head(q_) = active_side_.head(q_);
+    } else {
+      warm_count_ = 0;
+    }
+    // objective = 1/2 x'Hx + g'x, with H = L L': 1/2 |L'x|^2 + g'x.
+    z_.noalias() = lower().transpose() * x_;
+    objective_ = 0.5 * z_.squaredNorm() + g_.dot(x_);
+    return status;
+  }
+
+  // --- sizes and settings ---
+  Index n_;
+  Index m_;
+  Settings settings_;
+
+  // --- workspace (sized at construction) ---
+  Eigen::LLT<MatrixXd> llt_;  ///< H = L L' (L in its lower triangle)
+  VectorXd x_;                ///< current primal iterate
+  VectorXd x_unc_;            ///< unconstrained minimiser -H^-1 g
+  VectorXd g_;                ///< copy of g (for the objective)
+  VectorXd y_new_;            ///< L^-1 a_p for the row being added
+  VectorXd z_;                ///< scratch: y_new + Y d lambda, then L^-T of it
+  MatrixXd Y_;                ///< columns L^-1 a_j of the active rows
+  MatrixXd R_;                ///< lower Cholesky factor of M = Y'Y
+  VectorXd lambda_;           ///< multipliers of the active rows (>= 0 for inequalities)
+  VectorXd dlambda_;          ///< their change per unit of the new row's multiplier
+  VectorXd v_;                ///< R^-1 Y' y_new
+  VectorXd rhs_;              ///< scratch right-hand side in the active space
+  VectorXi active_row_;       ///< row index of active entry j
+  VectorXi active_side_;      ///< +1 upper, -1 lower side of active entry j
+  VectorXi warm_row_;         ///< previous solve's active rows
+  VectorXi warm_side_;        ///< and their sides
+  VectorXi cand_row_;         ///< warm start: candidate rows,
+  VectorXi cand_side_;        ///< their sides,
+  VectorXi cand_accepted_;    ///< and which candidates were taken (independent)
+  MatrixXd gram_;             ///< warm start: Y_c'Y_c of the candidates (lower triangle)
+  MatrixXd cross_;            ///< warm start: Y_eq'Y_c
+  VectorXi is_active_;        ///< per row: 1 when active
+  VectorXd slack_;            ///< C x
+  VectorXd multipliers_;      ///< y (m), see multipliers()
+
+  // --- state of the last solve ---
+  Index q_ = 0;
+  Index warm_count_ = 0;
+  int iterations_ = 0;
+  bool warm_started_ = false;
+  double objective_ = std::numeric_limits<double>::quiet_NaN();
+  Status status_ = Status::kNotSolved;
+  InputError input_error_ = InputError::kNone;
+};
+
+/// One-shot convenience: builds a solver and solves once (allocates; not for the hot path).
+inline Status solve(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                    const Eigen::Ref<const Eigen::MatrixXd>& C, const Eigen::Ref<const Eigen::VectorXd>& l,
+                    const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::VectorXd& x,
+                    const Settings& settings = {}) {
+  DenseQp qp(H.rows(), C.rows(), settings);
+  const Status status = qp.solve(H, g, C, l, u);
+  x = qp.x();
+  return status;
+}
+
+}  // namespace pivot::qp
