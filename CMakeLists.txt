@@ -25,7 +25,7 @@ add_library(pivot_warnings INTERFACE)
 target_compile_options(pivot_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                                                 -Wnon-virtual-dtor -Werror
                                                 # GCC 12 + Eigen with AVX-512: false positives
-                                                -Wno-maybe-uninitialized)
+                                                -Wno-maybe-uninitialized -Wno-array-bounds)
 add_library(pivot_arch INTERFACE)
 if(PIVOT_NATIVE)
   target_compile_options(pivot_arch INTERFACE -march=native)

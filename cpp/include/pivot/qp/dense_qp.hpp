@@ -289,7 +289,10 @@ class DenseQp {
         (m_ > 0 && C.cols() != n_) || l.size() != m_ || u.size() != m_) {
       return InputError::kShape;
     }
-    if (!H.allFinite() || !g.allFinite() || !C.allFinite()) return InputError::kNonFinite;
+    // x * 0 is 0 for finite x and NaN for NaN or Inf: one vectorised sum per argument
+    // (Eigen's allFinite() is several times slower and showed in profiles).
+    auto finite = [](const auto& a) { return (a.array() * 0.0).sum() == 0.0; };
+    if (!finite(H) || !finite(g) || (m_ > 0 && !finite(C))) return InputError::kNonFinite;
     for (Index i = 0; i < m_; ++i) {
       if (std::isnan(l[i]) || std::isnan(u[i])) return InputError::kNonFinite;
       if (l[i] > u[i] || l[i] == std::numeric_limits<double>::infinity() ||

@@ -1,0 +1,9 @@
+#pragma once
+// pivotcpp's umbrella header: everything of pivot::core.
+
+#include "pivot/model/polyhedron.hpp"
+#include "pivot/model/rotation.hpp"
+#include "pivot/mpc/closed_loop.hpp"
+#include "pivot/mpc/pivot_mpc.hpp"
+#include "pivot/qp/dense_qp.hpp"
+#include "pivot/version.hpp"

@@ -1,0 +1,195 @@
+// The closed-loop recorder: the box rotating about its pivot (RK4) under the MPC's forces;
+// see pivot/mpc/closed_loop.hpp.
+#include "pivot/mpc/closed_loop.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "pivot/model/polyhedron.hpp"
+#include "pivot/model/rotation.hpp"
+
+namespace pivot::mpc {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+/// Quintic smoothstep on [0, 1]: zero velocity and acceleration at both ends. Returns s, ds/dτ.
+void smoothstep(double tau, double& s, double& ds) noexcept {
+  tau = std::clamp(tau, 0.0, 1.0);
+  s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+  ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau);
+}
+
+void require(bool ok, const char* field, double value, const char* range) {
+  if (!ok) {
+    throw std::invalid_argument(std::string("pivot::mpc::ClosedLoopScenario.") + field + " = " +
+                                std::to_string(value) + " is invalid; expected " + range);
+  }
+}
+
+/// Plant: rigid rotation about the fixed pivot, world forces held constant.
+struct Plant {
+  Matrix3d I_pivot, I_pivot_inv;
+  Vector3d lever1, lever2, com_lever;  // body frame, relative to the pivot
+  Vector3d weight_world;
+
+  Vector6d derivative(const Vector6d& x, const Vector3d& f1, const Vector3d& f2) const {
+    const Vector3d euler = x.head<3>();
+    const Vector3d omega = x.tail<3>();
+    const Matrix3d Rt = model::rotation_from_euler(euler).transpose();
+    const Vector3d torque_body = lever1.cross(Rt * f1) + lever2.cross(Rt * f2) +
+                                 com_lever.cross(Rt * weight_world);
+    Vector6d dx;
+    dx.head<3>() = model::euler_rate_matrix(euler) * omega;
+    dx.tail<3>() = I_pivot_inv * (torque_body - omega.cross(I_pivot * omega));
+    return dx;
+  }
+
+  Vector6d step(const Vector6d& x, const Vector3d& f1, const Vector3d& f2, double dt) const {
+    const Vector6d k1 = derivative(x, f1, f2);
+    const Vector6d k2 = derivative(x + 0.5 * dt * k1, f1, f2);
+    const Vector6d k3 = derivative(x + 0.5 * dt * k2, f1, f2);
+    const Vector6d k4 = derivative(x + dt * k3, f1, f2);
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+};
+
+}  // namespace
+
+void ClosedLoopScenario::validate() const {
+  require(std::isfinite(size_x_m) && size_x_m > 0, "size_x_m", size_x_m, "> 0");
+  require(std::isfinite(size_y_m) && size_y_m > 0, "size_y_m", size_y_m, "> 0");
+  require(std::isfinite(size_z_m) && size_z_m > 0, "size_z_m", size_z_m, "> 0");
+  require(std::isfinite(mass_kg) && mass_kg > 0, "mass_kg", mass_kg, "> 0");
+  require(std::isfinite(tilt_roll_rad) && std::abs(tilt_roll_rad) < 1.0, "tilt_roll_rad",
+          tilt_roll_rad, "|value| < 1 rad");
+  require(std::isfinite(tilt_pitch_rad) && std::abs(tilt_pitch_rad) < 1.0, "tilt_pitch_rad",
+          tilt_pitch_rad, "|value| < 1 rad");
+  require(std::isfinite(yaw_amplitude_rad) && std::abs(yaw_amplitude_rad) < 1.5,
+          "yaw_amplitude_rad", yaw_amplitude_rad, "|value| < 1.5 rad");
+  require(std::isfinite(move_duration_s) && move_duration_s > 0, "move_duration_s",
+          move_duration_s, "> 0 s");
+  require(std::isfinite(contact_ahead_m) && std::abs(contact_ahead_m) <= 0.5 * size_x_m,
+          "contact_ahead_m", contact_ahead_m, "|value| <= size_x_m / 2 (on the side face)");
+  require(std::isfinite(contact_height_m) && std::abs(contact_height_m) <= 0.5 * size_z_m,
+          "contact_height_m", contact_height_m, "|value| <= size_z_m / 2 (on the side face)");
+  require(std::isfinite(ball_radius_m) && ball_radius_m >= 0, "ball_radius_m", ball_radius_m,
+          ">= 0");
+  require(pivot_vertex >= 0 && pivot_vertex < 8, "pivot_vertex", pivot_vertex,
+          "a box vertex index in [0, 7]");
+  require(rk4_substeps >= 1, "rk4_substeps", rk4_substeps, ">= 1");
+}
+
+Vector6d ClosedLoopScenario::reference(double t) const noexcept {
+  // Moves: [0,1] tilt in, [1,2] yaw 0 -> +A, [2,4] +A -> -A, [4,5] -A -> 0, [5,6] tilt out,
+  // in units of move_duration_s.
+  const double d = move_duration_s;
+  const double tau = t / d;
+  double tilt = 0.0, tilt_rate = 0.0, yaw = 0.0, yaw_rate = 0.0, s = 0.0, ds = 0.0;
+  if (tau < 1.0) {
+    smoothstep(tau, s, ds);
+    tilt = s;
+    tilt_rate = ds / d;
+  } else if (tau < 5.0) {
+    tilt = 1.0;
+    if (tau < 2.0) {
+      smoothstep(tau - 1.0, s, ds);
+      yaw = yaw_amplitude_rad * s;
+      yaw_rate = yaw_amplitude_rad * ds / d;
+    } else if (tau < 4.0) {
+      smoothstep(0.5 * (tau - 2.0), s, ds);
+      yaw = yaw_amplitude_rad * (1.0 - 2.0 * s);
+      yaw_rate = -2.0 * yaw_amplitude_rad * 0.5 * ds / d;
+    } else {
+      smoothstep(tau - 4.0, s, ds);
+      yaw = -yaw_amplitude_rad * (1.0 - s);
+      yaw_rate = yaw_amplitude_rad * ds / d;
+    }
+  } else {
+    smoothstep(tau - 5.0, s, ds);
+    tilt = 1.0 - s;
+    tilt_rate = -ds / d;
+  }
+  const Vector3d euler(tilt * tilt_roll_rad, tilt * tilt_pitch_rad, yaw);
+  const Vector3d euler_rate(tilt_rate * tilt_roll_rad, tilt_rate * tilt_pitch_rad, yaw_rate);
+  Vector6d x;
+  x.head<3>() = euler;
+  x.tail<3>() = model::euler_rate_matrix_inverse(euler) * euler_rate;
+  return x;
+}
+
+ClosedLoopLog run_closed_loop(const Settings& settings, int ticks,
+                              const ClosedLoopScenario& scenario) {
+  if (ticks < 1) {
+    throw std::invalid_argument("run_closed_loop: ticks = " + std::to_string(ticks) +
+                                " is invalid; expected >= 1");
+  }
+  settings.validate();
+  scenario.validate();
+  const model::RigidBody box = model::RigidBody::make_solid_box(
+      scenario.size_x_m, scenario.size_y_m, scenario.size_z_m, scenario.mass_kg);
+  const Vector3d pivot = box.shape().vertices()[scenario.pivot_vertex];
+  const double half_y = 0.5 * scenario.size_y_m;
+  HandContact hand1, hand2;  // hand 1 on the +y face, hand 2 on the -y face
+  hand1.point_body = Vector3d(scenario.contact_ahead_m, half_y, scenario.contact_height_m);
+  hand1.inward_normal_body = -Vector3d::UnitY();
+  hand2.point_body = Vector3d(scenario.contact_ahead_m, -half_y, scenario.contact_height_m);
+  hand2.inward_normal_body = Vector3d::UnitY();
+
+  Plant plant;
+  plant.I_pivot = box.inertia_about(pivot);
+  plant.I_pivot_inv = plant.I_pivot.inverse();
+  plant.lever1 = hand1.point_body - pivot;
+  plant.lever2 = hand2.point_body - pivot;
+  plant.com_lever = box.com_body() - pivot;
+  plant.weight_world = box.mass() * settings.gravity;
+
+  PivotMpc mpc(box, settings);
+  const int np = settings.horizon;
+  const double T = settings.period_s;
+  Eigen::MatrixXd x_ref(6, np);
+  Vector6d x = scenario.reference(0.0);
+  x.tail<3>().setZero();
+
+  ClosedLoopLog log;
+  log.qps.reserve(ticks);
+  log.states.reserve(ticks);
+  log.references.reserve(ticks);
+  log.forces.reserve(ticks);
+  log.statuses.reserve(ticks);
+  for (int tick = 0; tick < ticks; ++tick) {
+    const double t = tick * T;
+    for (int j = 0; j < np; ++j) x_ref.col(j) = scenario.reference(t + (j + 1) * T);
+    const Status built = mpc.update(x, x_ref, pivot, hand1, hand2, scenario.ball_radius_m);
+    if (built != Status::kOk) {
+      throw std::invalid_argument(std::string("run_closed_loop: update failed (") +
+                                  to_string(built) + ") at tick " + std::to_string(tick) +
+                                  "; hint: the plant diverged, check the settings");
+    }
+    const qp::Status solved = mpc.solve();
+    log.qps.push_back(QpInstance{mpc.H(), mpc.g(), mpc.C(), mpc.l(), mpc.u()});
+    log.states.push_back(x);
+    log.references.push_back(scenario.reference(t));
+    const Vector3d f1 = mpc.hand1_force();
+    const Vector3d f2 = mpc.hand2_force();
+    Vector6d u0;
+    u0 << f1, f2;
+    log.forces.push_back(u0);
+    log.statuses.push_back(solved);
+    const double dt = T / scenario.rk4_substeps;
+    for (int s = 0; s < scenario.rk4_substeps; ++s) x = plant.step(x, f1, f2, dt);
+  }
+  return log;
+}
+
+std::vector<QpInstance> record_closed_loop(const Settings& settings, int ticks,
+                                           const ClosedLoopScenario& scenario) {
+  return run_closed_loop(settings, ticks, scenario).qps;
+}
+
+}  // namespace pivot::mpc

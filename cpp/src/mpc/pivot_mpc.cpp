@@ -1,0 +1,337 @@
+// The condensed pivot MPC; the equations are derived in docs/math.md (labels there follow the
+// paper's Section III).
+
+#include "pivot/mpc/pivot_mpc.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "pivot/model/rotation.hpp"
+
+namespace pivot::mpc {
+namespace {
+
+using Eigen::Index;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using Matrix36d = Eigen::Matrix<double, 3, 6>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kGimbalCosine = 1e-6;
+
+template <typename T>
+[[noreturn]] void fail(const char* field, const T& value, const char* range, const char* hint) {
+  std::ostringstream s;
+  s << "pivot::mpc::Settings." << field << " = " << value << " is invalid; expected " << range;
+  if (hint != nullptr && hint[0] != '\0') s << "; hint: " << hint;
+  throw std::invalid_argument(s.str());
+}
+
+bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+const Settings& validated(const Settings& settings) {
+  settings.validate();
+  return settings;
+}
+
+qp::Settings qp_settings(const Settings& settings) {
+  qp::Settings s;
+  s.max_iterations = settings.max_qp_iterations;
+  s.warm_start = true;
+  return s;
+}
+
+/// A unit tangent t ⟂ n (the basis axis least aligned with n, projected) and o = n × t.
+void contact_tangents(const Vector3d& n, Vector3d& t, Vector3d& o) noexcept {
+  Index axis = 0;
+  n.cwiseAbs().minCoeff(&axis);
+  const Vector3d a = Vector3d::Unit(axis);
+  t = (a - a.dot(n) * n).normalized();
+  o = n.cross(t);
+}
+
+/// Per hand, in the body frame: contact frame and the lever arm c_i - v0.
+struct HandFrame {
+  Vector3d lever_body;      // c_i - v0
+  Vector3d ball_rel_body;   // p_Hi - p0 in the body frame: c_i - ρ n_i - v0
+  Vector3d n, t, o;         // contact frame (n inward)
+};
+
+bool make_hand_frame(const HandContact& hand, const Vector3d& pivot, double radius,
+                     HandFrame& frame) noexcept {
+  if (!hand.point_body.allFinite() || !hand.inward_normal_body.allFinite()) return false;
+  const double norm = hand.inward_normal_body.norm();
+  if (!(norm > 1e-9)) return false;
+  frame.n = hand.inward_normal_body / norm;
+  contact_tangents(frame.n, frame.t, frame.o);
+  frame.lever_body = hand.point_body - pivot;
+  frame.ball_rel_body = hand.point_body - radius * frame.n - pivot;
+  return true;
+}
+
+}  // namespace
+
+const char* to_string(Status status) noexcept {
+  switch (status) {
+    case Status::kOk:
+      return "ok";
+    case Status::kBadInput:
+      return "bad_input";
+    case Status::kSingular:
+      return "singular";
+  }
+  return "unknown";
+}
+
+void Settings::validate() const {
+  if (horizon < 1 || horizon > 1000) {
+    fail("horizon", horizon, "an integer in [1, 1000]", "10 steps of 0.02 s cover 0.2 s");
+  }
+  if (!finite_positive(period_s) || period_s > 1.0) {
+    fail("period_s", period_s, "a period in (0, 1] seconds", "the MPC runs at ~50 Hz: 0.02");
+  }
+  if (!finite_positive(alpha)) fail("alpha", alpha, "a finite value > 0", "");
+  if (!finite_positive(beta)) {
+    fail("beta", beta, "a finite value > 0", "beta > 0 keeps the QP's H positive definite");
+  }
+  for (Index i = 0; i < 6; ++i) {
+    if (!std::isfinite(state_weights[i]) || state_weights[i] < 0.0) {
+      std::ostringstream field;
+      field << "state_weights[" << i << "]";
+      fail(field.str().c_str(), state_weights[i], "a finite weight >= 0", "");
+    }
+  }
+  if (!finite_positive(mu_hand)) fail("mu_hand", mu_hand, "a finite coefficient > 0", "");
+  if (!finite_positive(mu_table)) fail("mu_table", mu_table, "a finite coefficient > 0", "");
+  if (!finite_positive(f_max)) fail("f_max", f_max, "a finite force > 0 in N", "");
+  if (!gravity.allFinite()) {
+    fail("gravity", gravity.transpose(), "a finite vector in m/s²", "[0, 0, -9.81]");
+  }
+  if (max_qp_iterations < 1) fail("max_qp_iterations", max_qp_iterations, "an integer >= 1", "");
+}
+
+PivotMpc::PivotMpc(model::RigidBody body, Settings settings)
+    : body_(std::move(body)),
+      settings_(validated(settings)),
+      np_(settings.horizon),
+      n_(settings.num_variables()),
+      m_(settings.num_constraints()),
+      qp_(settings.num_variables(), settings.num_constraints(), qp_settings(settings)) {
+  weights_.resize(n_);
+  for (Index k = 0; k < np_; ++k) weights_.segment<6>(6 * k) = settings_.state_weights;
+  Phi_.setZero(n_, 6);
+  Gamma_.setZero(n_, n_);
+  Delta_.setZero(n_);
+  X_ref_.setZero(n_);
+  error_.setZero(n_);
+  H_.setZero(n_, n_);
+  g_.setZero(n_);
+  C_.setZero(m_, n_);
+  l_.setZero(m_);
+  u_.setZero(m_);
+  C_out_.setZero(n_, n_);
+  U_.setZero(n_);
+  X_.setZero(n_);
+  Y_.setZero(n_);
+}
+
+Status PivotMpc::update(const Vector6d& x0, const Eigen::Ref<const Eigen::MatrixXd>& x_ref,
+                        int pivot_vertex, const HandContact& hand1, const HandContact& hand2,
+                        double ball_radius_m) noexcept {
+  const auto& vertices = body_.shape().vertices();
+  if (pivot_vertex < 0 || pivot_vertex >= static_cast<int>(vertices.size())) {
+    ready_ = false;
+    return Status::kBadInput;
+  }
+  return update(x0, x_ref, vertices[pivot_vertex], hand1, hand2, ball_radius_m);
+}
+
+Status PivotMpc::update(const Vector6d& x0, const Eigen::Ref<const Eigen::MatrixXd>& x_ref,
+                        const Vector3d& pivot_body, const HandContact& hand1,
+                        const HandContact& hand2, double ball_radius_m) noexcept {
+  ready_ = false;
+  if (x_ref.rows() != 6 || x_ref.cols() != np_ || !x_ref.allFinite() || !x0.allFinite() ||
+      !pivot_body.allFinite() || !std::isfinite(ball_radius_m) || ball_radius_m < 0.0) {
+    return Status::kBadInput;
+  }
+  HandFrame hands[2];
+  if (!make_hand_frame(hand1, pivot_body, ball_radius_m, hands[0]) ||
+      !make_hand_frame(hand2, pivot_body, ball_radius_m, hands[1])) {
+    return Status::kBadInput;
+  }
+  if (std::abs(std::cos(x0[1])) < kGimbalCosine) return Status::kSingular;
+  for (Index j = 0; j < np_; ++j) {
+    if (std::abs(std::cos(x_ref(1, j))) < kGimbalCosine) return Status::kSingular;
+  }
+
+  x0_ = x0;
+  pivot_body_ = pivot_body;
+  I_pivot_ = body_.inertia_about(pivot_body);
+  I_pivot_inv_ = I_pivot_.inverse();
+  const double T = settings_.period_s;
+  const double mass = body_.mass();
+  const Vector3d weight_world = mass * settings_.gravity;  // m g
+  const Vector3d com_lever_body = body_.com_body() - pivot_body;
+  const Index rows_per_step = settings_.no_slip ? 2 * kHandRows + kNoSlipRows : 2 * kHandRows;
+  const double mu_h = settings_.mu_hand;
+  const double mu_t = settings_.mu_table;
+
+  for (Index k = 0; k < np_; ++k) {
+    // Linearisation point of step k: the measured state for k = 0, else the reference.
+    const Vector3d euler = k == 0 ? Vector3d(x0.head<3>()) : Vector3d(x_ref.col(k - 1).head<3>());
+    const Vector3d omega = k == 0 ? Vector3d(x0.tail<3>()) : Vector3d(x_ref.col(k - 1).tail<3>());
+    const Matrix3d R = model::rotation_from_euler(euler);
+    const Matrix3d W = model::euler_rate_matrix(euler);
+    const Matrix3d TW = T * W;
+
+    // ω̇ = M u_k + e  with  M = I_p⁻¹ Rᵀ [[r1×] [r2×]] = I_p⁻¹ [[(c_i - v0)×] Rᵀ ...],
+    //                      e = I_p⁻¹ (Rᵀ (r_com × m g) - ω × I_p ω)          (math.md (M1))
+    Matrix36d M;
+    M.leftCols<3>() = I_pivot_inv_ * model::skew(hands[0].lever_body) * R.transpose();
+    M.rightCols<3>() = I_pivot_inv_ * model::skew(hands[1].lever_body) * R.transpose();
+    const Vector3d e = I_pivot_inv_ * (com_lever_body.cross(R.transpose() * weight_world) -
+                                       omega.cross(I_pivot_ * omega));
+
+    // B_k, D_k (math.md (M3)); A_k = [[I, T W], [0, I]].
+    Matrix6d B;
+    B.bottomRows<3>() = T * M;
+    B.topRows<3>() = (0.5 * T) * W * B.bottomRows<3>();
+    Vector6d D;
+    D.tail<3>() = T * e;
+    D.head<3>() = (0.5 * T) * W * D.tail<3>();
+
+    // Condensation by recursion (math.md (M4)): block row k = A_k · block row k-1, plus B_k, D_k.
+    const Index r = 6 * k;
+    if (k == 0) {
+      Phi_.block<6, 6>(0, 0).setIdentity();
+      Phi_.block<3, 3>(0, 3) = TW;
+      Delta_.segment<6>(0) = D;
+    } else {
+      const Index p = r - 6;
+      Phi_.block<3, 6>(r, 0) = Phi_.block<3, 6>(p, 0) + TW * Phi_.block<3, 6>(p + 3, 0);
+      Phi_.block<3, 6>(r + 3, 0) = Phi_.block<3, 6>(p + 3, 0);
+      for (Index j = 0; j < k; ++j) {
+        const Index c = 6 * j;
+        Gamma_.block<3, 6>(r, c) = Gamma_.block<3, 6>(p, c) + TW * Gamma_.block<3, 6>(p + 3, c);
+        Gamma_.block<3, 6>(r + 3, c) = Gamma_.block<3, 6>(p + 3, c);
+      }
+      Delta_.segment<3>(r) =
+          Delta_.segment<3>(p) + TW * Delta_.segment<3>(p + 3) + D.head<3>();
+      Delta_.segment<3>(r + 3) = Delta_.segment<3>(p + 3) + D.tail<3>();
+    }
+    Gamma_.block<6, 6>(r, r) = B;
+    X_ref_.segment<6>(r) = x_ref.col(k);
+
+    // Friction pyramids of the hands, in each hand's contact frame turning with R (math.md (M7)).
+    const Index row0 = k * rows_per_step;
+    for (int i = 0; i < 2; ++i) {
+      const Vector3d n = R * hands[i].n;
+      const Vector3d t = R * hands[i].t;
+      const Vector3d o = R * hands[i].o;
+      const Index row = row0 + kHandRows * i;
+      const Index col = r + 3 * i;
+      C_.block<1, 3>(row + 0, col) = (t - mu_h * n).transpose();
+      C_.block<1, 3>(row + 1, col) = (t + mu_h * n).transpose();
+      C_.block<1, 3>(row + 2, col) = (o - mu_h * n).transpose();
+      C_.block<1, 3>(row + 3, col) = (o + mu_h * n).transpose();
+      C_.block<1, 3>(row + 4, col) = n.transpose();
+      l_.segment<5>(row) << -kInf, 0.0, -kInf, 0.0, 0.0;
+      u_.segment<5>(row) << 0.0, kInf, 0.0, kInf, settings_.f_max;
+    }
+
+    // No-slip at the pivot (math.md (M8)): f0 = m a_com - f1 - f2 - m g = G u_k + h.
+    if (settings_.no_slip) {
+      const Vector3d r_com = R * com_lever_body;
+      const Vector3d omega_world = R * omega;
+      const Matrix3d mass_lever = -mass * model::skew(r_com) * R;  // m (· × r_com) in ω̇_body
+      Matrix36d G = mass_lever * M;
+      G.leftCols<3>() -= Matrix3d::Identity();
+      G.rightCols<3>() -= Matrix3d::Identity();
+      const Vector3d h = mass_lever * e + mass * omega_world.cross(omega_world.cross(r_com)) -
+                         weight_world;
+      const Index row = row0 + 2 * kHandRows;
+      C_.block<1, 6>(row + 0, r) = G.row(2);
+      l_[row + 0] = -h.z();
+      u_[row + 0] = kInf;
+      for (int a = 0; a < 2; ++a) {  // a = 0: x, a = 1: y
+        const Index rr = row + 1 + 2 * a;
+        C_.block<1, 6>(rr, r) = G.row(a) - mu_t * G.row(2);
+        l_[rr] = -kInf;
+        u_[rr] = -(h[a] - mu_t * h.z());
+        C_.block<1, 6>(rr + 1, r) = G.row(a) + mu_t * G.row(2);
+        l_[rr + 1] = -(h[a] + mu_t * h.z());
+        u_[rr + 1] = kInf;
+      }
+    }
+
+    // Output equation (math.md (M9)) on the reference pose of x_{k+1}:
+    // ṗ_Hi = (R ω) × (p_Hi - p0) = -[(R b_i)×] R ω,  b_i = c_i - ρ n_i - v0.
+    const Matrix3d R_next = model::rotation_from_euler(x_ref.col(k).head<3>());
+    for (int i = 0; i < 2; ++i) {
+      C_out_.block<3, 3>(r + 3 * i, r + 3) =
+          -model::skew(R_next * hands[i].ball_rel_body) * R_next;
+    }
+  }
+
+  // e = w ⊙ (Φ x0 + Δ - X_ref);  H = α Γᵀ diag(w) Γ + β I;  g = α Γᵀ e   (math.md (M6)).
+  for (Index k = 0; k < np_; ++k) {
+    const Index r = 6 * k;
+    error_.segment<6>(r) = weights_.segment<6>(r).cwiseProduct(
+        Phi_.block<6, 6>(r, 0) * x0_ + Delta_.segment<6>(r) - X_ref_.segment<6>(r));
+  }
+  const double alpha = settings_.alpha;
+  for (Index j = 0; j < np_; ++j) {
+    for (Index i = 0; i <= j; ++i) {
+      Matrix6d acc = Matrix6d::Zero();
+      for (Index k = j; k < np_; ++k) {  // Γ_{k,i} = 0 for k < i
+        const Matrix6d weighted = weights_.segment<6>(6 * k).asDiagonal() *
+                                  Gamma_.block<6, 6>(6 * k, 6 * j);
+        acc.noalias() += Gamma_.block<6, 6>(6 * k, 6 * i).transpose() * weighted;
+      }
+      H_.block<6, 6>(6 * i, 6 * j) = alpha * acc;
+      if (i != j) H_.block<6, 6>(6 * j, 6 * i) = alpha * acc.transpose();
+    }
+    Vector6d acc_g = Vector6d::Zero();
+    for (Index k = j; k < np_; ++k) {
+      acc_g.noalias() += Gamma_.block<6, 6>(6 * k, 6 * j).transpose() * error_.segment<6>(6 * k);
+    }
+    g_.segment<6>(6 * j) = alpha * acc_g;
+  }
+  H_.diagonal().array() += settings_.beta;
+
+  ready_ = true;
+  return Status::kOk;
+}
+
+bool PivotMpc::predict(const Eigen::Ref<const Eigen::VectorXd>& U,
+                       Eigen::Ref<Eigen::VectorXd> X) const noexcept {
+  if (U.size() != n_ || X.size() != n_) return false;
+  for (Index k = 0; k < np_; ++k) {
+    const Index r = 6 * k;
+    Vector6d x = Phi_.block<6, 6>(r, 0) * x0_ + Delta_.segment<6>(r);
+    for (Index j = 0; j <= k; ++j) x.noalias() += Gamma_.block<6, 6>(r, 6 * j) * U.segment<6>(6 * j);
+    X.segment<6>(r) = x;
+  }
+  return true;
+}
+
+qp::Status PivotMpc::solve() noexcept {
+  if (!ready_) return qp::Status::kBadInput;
+  const qp::Status status = qp_.solve(H_, g_, C_, l_, u_);
+  U_ = qp_.x();
+  predict(U_, X_);
+  for (Index k = 0; k < np_; ++k) {
+    const Index r = 6 * k;
+    Y_.segment<6>(r).noalias() = C_out_.block<6, 6>(r, r) * X_.segment<6>(r);
+  }
+  return status;
+}
+
+}  // namespace pivot::mpc
