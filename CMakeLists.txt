@@ -43,13 +43,11 @@ target_compile_features(pivot_qp INTERFACE cxx_std_17)
 
 # --- pivot::core: everything else ----------------------------------------------------------------
 configure_file(cpp/src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp @ONLY)
+# One directory per area under cpp/src; every .cpp there belongs to pivot::core.
+file(GLOB_RECURSE PIVOT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 add_library(pivot_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp
-  cpp/src/model/rotation.cpp
-  cpp/src/model/polyhedron.cpp
-  cpp/src/mpc/pivot_mpc.cpp
-  cpp/src/mpc/closed_loop.cpp
-)
+  ${PIVOT_CORE_SOURCES})
 add_library(pivot::core ALIAS pivot_core)
 set_target_properties(pivot_core PROPERTIES EXPORT_NAME core OUTPUT_NAME pivotcpp)
 target_include_directories(pivot_core PUBLIC
@@ -63,11 +61,8 @@ target_link_libraries(pivot_core
 if(PIVOT_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core MODULE
-    bindings/module.cpp
-    bindings/bind_model.cpp
-    bindings/bind_qp.cpp
-    bindings/bind_mpc.cpp)
+  file(GLOB PIVOT_BINDING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bindings/*.cpp)
+  pybind11_add_module(_core MODULE ${PIVOT_BINDING_SOURCES})
   target_link_libraries(_core PRIVATE pivot::core pivot_warnings pivot_arch)
   if(SKBUILD)
     install(TARGETS _core LIBRARY DESTINATION pivotcpp)

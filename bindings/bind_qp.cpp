@@ -1,25 +1,77 @@
-// Python bindings of pivot::qp (no logic: shapes are checked by DenseQp::check_shapes).
+// Python bindings of pivot::qp. Arrays arrive as C-contiguous float64 (converted only when they
+// are not already) and are mapped row-major into the solver: no copy on the common path.
 #include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <initializer_list>
+#include <string>
+
 #include "pivot/qp/dense_qp.hpp"
+#include "shape_checks.hpp"
 
 namespace py = pybind11;
 
 namespace pivot::bindings {
 
 namespace {
-using RefMat = Eigen::Ref<const Eigen::MatrixXd>;
-using RefVec = Eigen::Ref<const Eigen::VectorXd>;
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RowMap = Eigen::Map<const RowMatrix>;
+using VecMap = Eigen::Map<const Eigen::VectorXd>;
 
-qp::Result solve_with(qp::DenseQp& solver, const RefMat& H, const RefVec& g, const RefMat& C,
-                      const RefVec& l, const RefVec& u) {
-  solver.check_shapes(H, g, C, l, u);
+py::ssize_t dim(const DoubleArray& a, int axis) { return a.ndim() > axis ? a.shape(axis) : -1; }
+
+// "H has shape (4, 3), expected (4, 4)": the same wording as DenseQp::check_shapes.
+// (The caller maps the data; for vectors only the element count matters.)
+void require(const DoubleArray& a, const char* name, std::initializer_list<py::ssize_t> shape) {
+  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
+  std::string expected = "(";
+  py::ssize_t i = 0;
+  for (py::ssize_t extent : shape) {
+    if (i > 0) expected += ", ";
+    expected += std::to_string(extent);
+    if (ok && a.shape(i) != extent) ok = false;
+    ++i;
+  }
+  expected += shape.size() == 1 ? ",)" : ")";
+  // A vector may come as a (k, 1) or (1, k) array: same memory, same meaning.
+  if (!ok && shape.size() == 1 && a.ndim() == 2 && (a.shape(0) == 1 || a.shape(1) == 1) &&
+      a.size() == *shape.begin()) {
+    ok = true;
+  }
+  if (!ok) {
+    throw py::value_error(std::string(name) + " has shape " + shape_string(a) + ", expected " +
+                          expected);
+  }
+}
+
+qp::Result solve_with(qp::DenseQp& solver, const DoubleArray& H, const DoubleArray& g,
+                      const DoubleArray& C, const DoubleArray& l, const DoubleArray& u) {
+  const py::ssize_t n = solver.n(), m = solver.m();
+  require(H, "H", {n, n});
+  require(g, "g", {n});
+  require(C, "C", {m, n});
+  require(l, "l", {m});
+  require(u, "u", {m});
+  const RowMap Hm(H.data(), n, n), Cm(C.data(), m, n);
+  const VecMap gv(g.data(), n), lv(l.data(), m), uv(u.data(), m);
   {
     py::gil_scoped_release release;
-    solver.solve(H, g, C, l, u);
+    solver.solve_row_major(Hm, gv, Cm, lv, uv);
   }
   return solver.result();
+}
+
+qp::Result solve_once(const DoubleArray& H, const DoubleArray& g, const DoubleArray& C,
+                      const DoubleArray& l, const DoubleArray& u, const qp::Settings& settings) {
+  if (H.ndim() != 2 || dim(H, 0) != dim(H, 1)) {
+    throw py::value_error("H has shape " + shape_string(H) + ", expected a square (n, n)");
+  }
+  if (C.ndim() != 2) {
+    throw py::value_error("C has shape " + shape_string(C) + ", expected (m, n)");
+  }
+  qp::DenseQp solver(dim(H, 0), dim(C, 0), settings);
+  return solve_with(solver, H, g, C, l, u);
 }
 }  // namespace
 
@@ -60,15 +112,21 @@ void bind_qp(py::module_& m) {
       });
 
   py::class_<qp::DenseQp>(m, "DenseQp",
-                          "Dense QP solver min 1/2 x'Hx + g'x s.t. l <= Cx <= u that warm-starts "
-                          "each solve from the previous active set")
+                          "Dense QP solver min 1/2 x'Hx + g'x s.t. l <= Cx <= u for n variables "
+                          "and m rows; each solve warm-starts from the previous active set")
       .def(py::init<Eigen::Index, Eigen::Index, qp::Settings>(), py::arg("n"), py::arg("m"),
            py::arg("settings") = qp::Settings{})
       .def("solve", &solve_with, py::arg("H"), py::arg("g"), py::arg("C"), py::arg("l"),
-           py::arg("u"))
+           py::arg("u"),
+           "Solves; H (n, n), g (n,), C (m, n), l and u (m,). Wrong shapes raise ValueError; "
+           "NaN/Inf, l > u or an indefinite H give status bad_input with a message.")
       .def("reset_warm_start", &qp::DenseQp::reset_warm_start)
       .def_property_readonly("n", &qp::DenseQp::n)
       .def_property_readonly("m", &qp::DenseQp::m);
+
+  m.def("solve_once", &solve_once, py::arg("H"), py::arg("g"), py::arg("C"), py::arg("l"),
+        py::arg("u"), py::arg("settings") = qp::Settings{},
+        "Solves one QP from scratch (sizes taken from H and C).");
 }
 
 }  // namespace pivot::bindings

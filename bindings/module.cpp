@@ -9,10 +9,13 @@ namespace pivot::bindings {
 void bind_model(py::module_& m);
 void bind_qp(py::module_& m);
 void bind_mpc(py::module_& m);
+void bind_control(py::module_& m);
+void bind_graph(py::module_& m);
+void bind_runtime(py::module_& m);
 }  // namespace pivot::bindings
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "pivotcpp's C++ core: model, qp, mpc";
+  m.doc() = "pivotcpp's C++ core: model, qp, mpc, control, graph, runtime";
   m.def("version", &pivot::version, "The C++ library's version string.");
   auto model = m.def_submodule("model", "The object: polyhedron, inertia, rotations");
   pivot::bindings::bind_model(model);
@@ -20,4 +23,10 @@ PYBIND11_MODULE(_core, m) {
   pivot::bindings::bind_qp(qp);
   auto mpc = m.def_submodule("mpc", "The pivot MPC (the paper's Section III)");
   pivot::bindings::bind_mpc(mpc);
+  auto control = m.def_submodule("control", "Impedance and admittance control");
+  pivot::bindings::bind_control(control);
+  auto graph = m.def_submodule("graph", "The gait graph (the paper's Section IV)");
+  pivot::bindings::bind_graph(graph);
+  auto runtime = m.def_submodule("runtime", "The controller tick");
+  pivot::bindings::bind_runtime(runtime);
 }

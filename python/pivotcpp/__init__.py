@@ -1,7 +1,8 @@
 """pivotcpp: graph MPC for pivoting gait.
 
-The C++ core (model, qp, mpc) lives in the extension module ``pivotcpp._core``; this package
-re-exports it with Python-side argument checks and adds the command line (``pivotcpp``).
+The C++ core (model, qp, mpc, graph, control, runtime) lives in the extension module
+``pivotcpp._core``; this package re-exports it, adds Python-side argument checks, the PyBullet
+plant (``pivotcpp.sim``), the experiments and the command line (``pivotcpp``).
 """
 
 try:
@@ -14,8 +15,8 @@ except ImportError as exc:  # pragma: no cover - only when the extension was not
     ) from exc
 
 from . import qp  # noqa: E402
-from ._core import model, mpc  # noqa: E402
+from ._core import control, graph, model, mpc, runtime  # noqa: E402
 
 __version__ = _core.version()
 
-__all__ = ["__version__", "model", "mpc", "qp"]
+__all__ = ["__version__", "control", "graph", "model", "mpc", "qp", "runtime"]

@@ -3,8 +3,11 @@
     pivotcpp bench mpc [--ticks N] [--horizons 10 20] [--json FILE] [--out DIR]
     pivotcpp bench qp  [--instances N] [--sizes 30 90] [--json FILE] [--out DIR]
     (both: [--solvers NAME ...] [--no-progress])
+    pivotcpp run sim|exp1|walk [--config FILE] [--set KEY=VALUE]... [--plant hands] [--out DIR]
+                               [--seed N] [--gui] [--video PATH] [--no-progress]
 
-Bad arguments print one line and exit with status 2.
+Bad arguments (a bad configuration too) print one line and exit with status 2; `run` exits 1
+when a walk failed (result.json says why).
 """
 
 from __future__ import annotations
@@ -75,7 +78,84 @@ def build_parser() -> argparse.ArgumentParser:
                       help="numbers of variables (default 30 90)")
     rand.add_argument("--seed", type=int, default=0)
     _output_options(rand)
+    _add_run(commands)
     return parser
+
+
+RUN_SCENARIOS = ("sim", "exp1", "walk")
+RUN_PLANTS = ("hands",)
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
+
+
+def _add_run(commands) -> None:
+    run = commands.add_parser(
+        "run", help="walk the box in the simulator: the paper's scenarios",
+        description="Runs a walking scenario in the PyBullet plant and writes DIR/result.json "
+                    "(docs/results-format.md) with its tables and figures. sim: the paper's "
+                    "simulation (QS for one step, then DS for three); exp1: two steps DS only "
+                    "and two QS only, Table 1 beside the paper's; walk: one walk as configured. "
+                    "Configuration keys: docs/configuration.md.")
+    run.add_argument("scenario", choices=RUN_SCENARIOS, metavar="SCENARIO",
+                     help="one of " + ", ".join(RUN_SCENARIOS))
+    run.add_argument("--config", type=Path, metavar="FILE",
+                     help="a TOML file over the paper's defaults (configs/paper.toml)")
+    run.add_argument("--set", dest="overrides", action="append", default=[],
+                     metavar="KEY=VALUE",
+                     help="override one key, the value in TOML (box.size=[0.5,0.35,0.25], "
+                          "walk.policy=qs); repeatable, applied in order after --config")
+    run.add_argument("--plant", choices=RUN_PLANTS, default="hands",
+                     help="the simulated robot (default hands: two force-driven balls)")
+    run.add_argument("--out", type=Path, metavar="DIR",
+                     help="output directory (default out/<scenario>)")
+    run.add_argument("--seed", type=_non_negative_int, metavar="N", help="sets sim.seed")
+    run.add_argument("--gui", action="store_true", help="open PyBullet's GUI (sets sim.gui)")
+    run.add_argument("--video", type=Path, metavar="PATH",
+                     help="write the run seen from a fixed camera: MP4 with ffmpeg, else GIF "
+                          "(one file per run, <stem>_<run> when a scenario has several)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _run(args) -> int:
+    from .config import ConfigError, load_config
+    from .experiments.scenarios import OVERLAYS, DriverMissing, run_scenario
+
+    overrides = list(args.overrides)
+    if args.seed is not None:
+        overrides.append(f"sim.seed={args.seed}")
+    if args.gui:
+        overrides.append("sim.gui=true")
+    try:
+        config = load_config(args.config, overrides, overlays=OVERLAYS[args.scenario])
+    except ConfigError as exc:
+        raise UsageError(str(exc)) from None
+    out = args.out if args.out is not None else Path("out") / args.scenario
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a directory")
+    if args.video is not None:
+        try:
+            args.video.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UsageError(f"--video {args.video}: cannot create its directory "
+                             f"({exc.strerror})") from None
+    try:
+        result = run_scenario(args.scenario, config, plant=args.plant, out_dir=out,
+                              progress=not args.no_progress, video=args.video)
+    except DriverMissing as exc:
+        raise UsageError(str(exc)) from None
+    print(result.summary)
+    for note in result.notes:
+        print(f"pivotcpp: note: {note}", file=sys.stderr)
+    print(f"\nwrote {', '.join(str(p) for p in result.files)}")
+    return 0 if result.success else 1
 
 
 def _check_outputs(args) -> None:
@@ -124,6 +204,8 @@ def main(argv=None) -> int:
     try:
         if args.command == "bench":
             return _bench(args)
+        if args.command == "run":
+            return _run(args)
     except UsageError as exc:
         print(f"pivotcpp: error: {exc}", file=sys.stderr)
         return 2

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "pivot/qp/dense_qp.hpp"
@@ -166,7 +167,9 @@ TEST(DenseQp, WarmStartGivesTheColdAnswerWithFewerIterations) {
   p.g += 1e-3 * VectorXd::NullaryExpr(n, [&] { return normal(rng); });
   ASSERT_EQ(warm.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved);
   EXPECT_TRUE(warm.warm_started());
-  DenseQp cold(n, m, pivot::qp::Settings{1000, 1e-10, 1e-11, false});
+  pivot::qp::Settings cold_settings;
+  cold_settings.warm_start = false;
+  DenseQp cold(n, m, cold_settings);
   ASSERT_EQ(cold.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved);
   EXPECT_LT((warm.x() - cold.x()).norm(), 1e-10 * (1.0 + cold.x().norm()));
   EXPECT_LT(warm.iterations(), cold_iterations);
@@ -185,6 +188,80 @@ TEST(DenseQp, WarmStartRecoversFromAStaleActiveSet) {
   EXPECT_LT(k.primal, 1e-9);
   EXPECT_LT(k.dual, 1e-12);
   EXPECT_LT(k.stationarity, 1e-8 * (1.0 + b.g.lpNorm<Eigen::Infinity>()));
+}
+
+// Warm solves along a drifting sequence with equality rows must match cold solves (this runs the
+// blocked warm start with its Schur complement against the equality rows).
+TEST(DenseQp, WarmStartWithEqualityRowsMatchesCold) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> normal;
+  const int n = 36, m = 80;
+  Problem p = random_problem(n, m, 6, rng);
+  DenseQp warm(n, m);
+  pivot::qp::Settings cold_settings;
+  cold_settings.warm_start = false;
+  DenseQp cold(n, m, cold_settings);
+  int warm_started = 0;
+  for (int k = 0; k < 30; ++k) {
+    p.g += 0.05 * VectorXd::NullaryExpr(n, [&] { return normal(rng); });
+    ASSERT_EQ(warm.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved) << k;
+    ASSERT_EQ(cold.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved) << k;
+    warm_started += warm.warm_started();
+    EXPECT_LT((warm.x() - cold.x()).norm(), 1e-9 * (1.0 + cold.x().norm())) << k;
+    EXPECT_LT((warm.multipliers() - cold.multipliers()).norm(),
+              1e-7 * (1.0 + cold.multipliers().norm())) << k;
+  }
+  EXPECT_GT(warm_started, 20);
+}
+
+// When a previously active row has become a copy of another, the blocked warm start must fall
+// back to taking rows one by one and still reach the cold answer.
+TEST(DenseQp, WarmStartSkipsRowsThatBecameDependent) {
+  std::mt19937 rng(33);
+  const int n = 20, m = 40;
+  Problem p = random_problem(n, m, 0, rng);
+  // Push the optimum hard against the rows so many are active.
+  p.g *= 10.0;
+  DenseQp warm(n, m);
+  ASSERT_EQ(warm.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved);
+  ASSERT_GE(warm.active_set_size(), 2);
+  std::vector<int> active;
+  for (int i = 0; i < m; ++i) {
+    if (warm.multipliers()[i] != 0.0) active.push_back(i);
+  }
+  ASSERT_GE(active.size(), 2u);
+  const int a = active[0], b = active[1];
+  p.C.row(b) = p.C.row(a);
+  p.l[b] = p.l[a];
+  p.u[b] = p.u[a];
+  ASSERT_EQ(warm.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved);
+  pivot::qp::Settings cold_settings;
+  cold_settings.warm_start = false;
+  DenseQp cold(n, m, cold_settings);
+  ASSERT_EQ(cold.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved);
+  EXPECT_LT((warm.x() - cold.x()).norm(), 1e-9 * (1.0 + cold.x().norm()));
+  const Kkt k = kkt(p, warm.x(), warm.multipliers());
+  EXPECT_LT(k.primal, 1e-9);
+  EXPECT_LT(k.dual, 1e-12);
+}
+
+TEST(DenseQp, RowMajorInputGivesTheSameAnswerWithoutAllocating) {
+  std::mt19937 rng(44);
+  const int n = 30, m = 60;
+  const Problem p = random_problem(n, m, 3, rng);
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const RowMatrix Hr = p.H, Cr = p.C;
+  DenseQp col(n, m), row(n, m);
+  ASSERT_EQ(col.solve(p.H, p.g, p.C, p.l, p.u), Status::kSolved);
+  ASSERT_EQ(row.solve_row_major(Hr, p.g, Cr, p.l, p.u), Status::kSolved);
+  EXPECT_LT((col.x() - row.x()).norm(), 1e-12 * (1.0 + col.x().norm()));
+  Eigen::internal::set_is_malloc_allowed(false);
+  pivot::test::AllocationCounter counter;
+  const Status again = row.solve_row_major(Hr, p.g, Cr, p.l, p.u);
+  const long allocations = counter.count();
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(again, Status::kSolved);
+  EXPECT_EQ(allocations, 0);
 }
 
 TEST(DenseQp, DetectsInfeasibleBounds) {

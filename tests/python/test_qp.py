@@ -16,10 +16,11 @@ Problem families (all seeded):
 from __future__ import annotations
 
 import numpy as np
-import pivotcpp
 import proxsuite
 import pytest
 import quadprog
+
+import pivotcpp
 from pivotcpp import qp
 
 Status = qp.Status

@@ -1,0 +1,393 @@
+// The gait graph's construction (validation) and its search (the paper's Sec. IV-B, IV-C).
+
+#include "pivot/graph/gait_graph.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace pivot::graph {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr const char* kNodeNames[kNumNodeKinds] = {"REST", "SS_RIGHT", "SS_LEFT", "DS", "QS"};
+
+template <typename T>
+[[noreturn]] void fail_setting(const char* field, const T& value, const char* range) {
+  std::ostringstream s;
+  s << "pivot::graph::Settings." << field << " = " << value << " is invalid; expected " << range;
+  throw std::invalid_argument(s.str());
+}
+
+void require_positive(const char* field, double v) {
+  if (!(std::isfinite(v) && v > 0.0)) fail_setting(field, v, "a finite value > 0");
+}
+void require_non_negative(const char* field, double v) {
+  if (!(std::isfinite(v) && v >= 0.0)) fail_setting(field, v, "a finite value >= 0");
+}
+
+[[noreturn]] void fail_graph(const std::string& what, const std::string& hint) {
+  throw std::invalid_argument("pivot::graph: " + what + "; hint: " + hint);
+}
+
+bool is_ss(NodeKind k) { return k == NodeKind::kSsRight || k == NodeKind::kSsLeft; }
+bool is_mode_node(NodeKind k) { return k == NodeKind::kDs || k == NodeKind::kQs; }
+Mode mode_of(NodeKind k) {
+  return k == NodeKind::kDs ? Mode::kDs : (k == NodeKind::kQs ? Mode::kQs : Mode::kNone);
+}
+Foot foot_of(NodeKind k) { return k == NodeKind::kSsRight ? Foot::kRight : Foot::kLeft; }
+
+bool is_gait_transition(NodeKind from, NodeKind to) {
+  if (from == NodeKind::kRest) return is_ss(to);
+  if (is_ss(from)) return is_mode_node(to);
+  if (is_mode_node(from)) {
+    return is_ss(to) || to == NodeKind::kRest || (is_mode_node(to) && to != from);
+  }
+  return false;
+}
+
+Node make_node(NodeKind kind, const Settings& s) {
+  Node n;
+  n.kind = kind;
+  n.mode = mode_of(kind);
+  switch (kind) {
+    case NodeKind::kRest:
+    case NodeKind::kQs:
+      n.support = model::SupportState::kQS;
+      break;
+    case NodeKind::kDs:
+      n.support = model::SupportState::kDS;
+      n.key_euler = Eigen::Vector3d(0.0, -s.pitch_ds_rad, 0.0);
+      break;
+    case NodeKind::kSsRight:
+      n.support = model::SupportState::kSS;
+      n.key_euler = Eigen::Vector3d(s.roll_ss_rad, -s.pitch_ss_rad, 0.0);
+      n.support_vertex = kRightFootVertex;
+      break;
+    case NodeKind::kSsLeft:
+      n.support = model::SupportState::kSS;
+      n.key_euler = Eigen::Vector3d(-s.roll_ss_rad, -s.pitch_ss_rad, 0.0);
+      n.support_vertex = kLeftFootVertex;
+      break;
+  }
+  return n;
+}
+
+}  // namespace
+
+const char* to_string(NodeKind kind) noexcept {
+  const int i = static_cast<int>(kind);
+  return i >= 0 && i < kNumNodeKinds ? kNodeNames[i] : "unknown";
+}
+const char* to_string(Mode mode) noexcept {
+  switch (mode) {
+    case Mode::kDs: return "DS";
+    case Mode::kQs: return "QS";
+    default: return "none";
+  }
+}
+const char* to_string(Foot foot) noexcept { return foot == Foot::kRight ? "right" : "left"; }
+const char* to_string(Policy policy) noexcept {
+  switch (policy) {
+    case Policy::kDsOnly: return "ds";
+    case Policy::kQsOnly: return "qs";
+    default: return "graph";
+  }
+}
+
+NodeKind node_kind_from_string(const std::string& name) {
+  for (int i = 0; i < kNumNodeKinds; ++i) {
+    if (name == kNodeNames[i]) return static_cast<NodeKind>(i);
+  }
+  fail_graph("unknown node name '" + name + "'", "use REST, SS_RIGHT, SS_LEFT, DS or QS");
+}
+
+Policy policy_from_string(const std::string& name) {
+  if (name == "graph") return Policy::kGraph;
+  if (name == "ds") return Policy::kDsOnly;
+  if (name == "qs") return Policy::kQsOnly;
+  fail_graph("unknown policy '" + name + "'", "use graph, ds or qs");
+}
+
+void Settings::validate() const {
+  for (int i = 0; i < 3; ++i) {
+    if (!(std::isfinite(box_size_m[i]) && box_size_m[i] > 0.0)) {
+      fail_setting("box_size_m", box_size_m.transpose(), "three finite sizes > 0 (m)");
+    }
+  }
+  require_positive("step_length_m", step_length_m);
+  if (step_length_m >= box_size_m.y()) {
+    fail_setting("step_length_m", step_length_m,
+                 "less than the hind edge width box_size_m.y (θ = asin(step / w))");
+  }
+  constexpr double kMaxTilt = 1.2;  // rad; far from the Euler singularity at pi/2
+  const std::pair<const char*, double> angles[] = {
+      {"pitch_ds_rad", pitch_ds_rad}, {"pitch_ss_rad", pitch_ss_rad}, {"roll_ss_rad", roll_ss_rad}};
+  for (const auto& [name, v] : angles) {
+    if (!(std::isfinite(v) && v > 0.0 && v < kMaxTilt)) fail_setting(name, v, "in (0, 1.2) rad");
+  }
+  const std::pair<const char*, double> durations[] = {
+      {"lift_s", lift_s},           {"ss_to_ds_s", ss_to_ds_s},     {"ds_to_ss_s", ds_to_ss_s},
+      {"ss_to_qs_s", ss_to_qs_s},   {"qs_to_ss_s", qs_to_ss_s},     {"ds_to_qs_s", ds_to_qs_s},
+      {"qs_to_ds_s", qs_to_ds_s},   {"ds_to_rest_s", ds_to_rest_s}, {"qs_to_rest_s", qs_to_rest_s}};
+  for (const auto& [name, v] : durations) require_positive(name, v);
+  require_non_negative("weights.alpha_g", weights.alpha_g);
+  require_non_negative("weights.beta_g", weights.beta_g);
+  require_non_negative("weights.gamma_g", weights.gamma_g);
+  require_non_negative("delta_qs", delta_qs);
+  require_non_negative("delta_ds", delta_ds);
+  if (!(delta_ds > delta_qs)) {
+    std::ostringstream s;
+    s << "> delta_qs = " << delta_qs << " (a disturbance weighs more on the DS mode)";
+    fail_setting("delta_ds", delta_ds, s.str().c_str());
+  }
+  if (horizon_edges < 1 || horizon_edges > kMaxHorizonEdges) {
+    fail_setting("horizon_edges", horizon_edges, "an integer in 1..8 (the paper uses 4)");
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!(std::isfinite(euler_jump_threshold_rad[i]) && euler_jump_threshold_rad[i] > 0.0)) {
+      fail_setting("euler_jump_threshold_rad", euler_jump_threshold_rad.transpose(),
+                   "three finite values > 0 (rad)");
+    }
+  }
+  require_positive("force_jump_threshold_n", force_jump_threshold_n);
+  require_non_negative("detection_start_delay_s", detection_start_delay_s);
+  if (max_steps < 1 || max_steps > 100000) fail_setting("max_steps", max_steps, "1..100000");
+}
+
+double Settings::swing_yaw_rad() const noexcept {
+  return std::asin(step_length_m / box_size_m.y());
+}
+
+Eigen::Vector3d Settings::foot_body(Foot foot) const noexcept {
+  const double y = foot == Foot::kRight ? -0.5 * box_size_m.y() : 0.5 * box_size_m.y();
+  return {-0.5 * box_size_m.x(), y, -0.5 * box_size_m.z()};
+}
+
+GraphDescription make_default_description(const Settings& s) {
+  GraphDescription d;
+  d.nodes = {"REST", "SS_RIGHT", "SS_LEFT", "DS", "QS"};
+  d.edges = {
+      {"REST", "SS_RIGHT", s.lift_s},     {"REST", "SS_LEFT", s.lift_s},
+      {"SS_RIGHT", "DS", s.ss_to_ds_s},   {"DS", "SS_LEFT", s.ds_to_ss_s},
+      {"SS_LEFT", "DS", s.ss_to_ds_s},    {"DS", "SS_RIGHT", s.ds_to_ss_s},
+      {"SS_RIGHT", "QS", s.ss_to_qs_s},   {"QS", "SS_LEFT", s.qs_to_ss_s},
+      {"SS_LEFT", "QS", s.ss_to_qs_s},    {"QS", "SS_RIGHT", s.qs_to_ss_s},
+      {"DS", "QS", s.ds_to_qs_s},         {"QS", "DS", s.qs_to_ds_s},
+      {"DS", "REST", s.ds_to_rest_s},     {"QS", "REST", s.qs_to_rest_s},
+  };
+  return d;
+}
+
+GaitGraph::GaitGraph(Settings settings) : GaitGraph(settings, make_default_description(settings)) {}
+
+GaitGraph::GaitGraph(Settings settings, const GraphDescription& description)
+    : settings_(std::move(settings)) {
+  settings_.validate();
+  index_of_.fill(-1);
+  for (const std::string& name : description.nodes) {
+    const NodeKind kind = node_kind_from_string(name);
+    if (index_of_[static_cast<int>(kind)] >= 0) {
+      fail_graph("node '" + name + "' is listed twice", "list each node once");
+    }
+    index_of_[static_cast<int>(kind)] = static_cast<int>(nodes_.size());
+    nodes_.push_back(make_node(kind, settings_));
+  }
+  if (node_index(NodeKind::kRest) < 0) {
+    fail_graph("no REST node", "a walk starts and ends in REST: add \"REST\" to the nodes");
+  }
+  out_.resize(nodes_.size());
+  const double theta = settings_.swing_yaw_rad();
+  for (const EdgeSpec& spec : description.edges) {
+    const std::string label = "edge " + spec.from_node + " -> " + spec.to_node;
+    const NodeKind from = node_kind_from_string(spec.from_node);
+    const NodeKind to = node_kind_from_string(spec.to_node);
+    Edge e;
+    e.from_node = node_index(from);
+    e.to_node = node_index(to);
+    if (e.from_node < 0 || e.to_node < 0) {
+      fail_graph(label + " uses a node that is not in the node list",
+                 "add the node to GraphDescription.nodes or drop the edge");
+    }
+    if (!is_gait_transition(from, to)) {
+      fail_graph(label + " is not a gait transition",
+                 "edges are REST->SS_*, SS_*->DS|QS, DS|QS->SS_*, DS<->QS, DS|QS->REST");
+    }
+    if (!(std::isfinite(spec.duration_s) && spec.duration_s > 0.0)) {
+      std::ostringstream s;
+      s << label << " has duration " << spec.duration_s << " s";
+      fail_graph(s.str(), "durations must be finite and > 0");
+    }
+    if (!(std::isfinite(spec.extra_weight) && spec.extra_weight >= 0.0)) {
+      std::ostringstream s;
+      s << label << " has extra_weight " << spec.extra_weight;
+      fail_graph(s.str(), "extra weights must be finite and >= 0");
+    }
+    for (int other : out_[e.from_node]) {
+      if (edges_[other].to_node == e.to_node) {
+        fail_graph(label + " is listed twice", "list each edge once");
+      }
+    }
+    e.duration_s = spec.duration_s;
+    e.extra_weight = spec.extra_weight;
+    e.mode = is_mode_node(to) ? mode_of(to) : mode_of(from);
+    e.is_step = is_ss(from);
+    e.is_switching = is_mode_node(from) && is_mode_node(to);
+    if (e.is_step) e.yaw_change_rad = from == NodeKind::kSsRight ? -theta : theta;
+    Eigen::Vector3d dx = nodes_[e.to_node].key_euler - nodes_[e.from_node].key_euler;
+    dx.z() += e.yaw_change_rad;
+    e.state_cost = dx.squaredNorm();
+    e.enabled = !((settings_.policy == Policy::kDsOnly && e.mode == Mode::kQs) ||
+                  (settings_.policy == Policy::kQsOnly && e.mode == Mode::kDs));
+    out_[e.from_node].push_back(static_cast<int>(edges_.size()));
+    edges_.push_back(e);
+  }
+
+  // Every node reachable from REST (ignoring alternation).
+  std::vector<bool> seen(nodes_.size(), false);
+  std::vector<int> stack{node_index(NodeKind::kRest)};
+  seen[stack.back()] = true;
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
+    for (int e : out_[n]) {
+      if (!seen[edges_[e].to_node]) {
+        seen[edges_[e].to_node] = true;
+        stack.push_back(edges_[e].to_node);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (!seen[i]) {
+      fail_graph(std::string("node ") + to_string(nodes_[i].kind) + " is unreachable from REST",
+                 "add an edge into it (e.g. SS_RIGHT -> " + std::string(to_string(nodes_[i].kind)) +
+                     ") or drop the node");
+    }
+  }
+  if (node_index(NodeKind::kSsRight) < 0) {
+    fail_graph("no SS_RIGHT node", "walks start on the right foot: add SS_RIGHT");
+  }
+
+  auto has_edge = [&](NodeKind a, NodeKind b) {
+    const int ia = node_index(a), ib = node_index(b);
+    if (ia < 0 || ib < 0) return false;
+    for (int e : out_[ia]) {
+      if (edges_[e].to_node == ib) return true;
+    }
+    return false;
+  };
+  if (!has_edge(NodeKind::kRest, NodeKind::kSsRight)) {
+    fail_graph("no edge REST -> SS_RIGHT", "walks start by lifting onto the right foot");
+  }
+  int modes_present = 0;
+  for (NodeKind m : {NodeKind::kDs, NodeKind::kQs}) {
+    if (node_index(m) < 0) continue;
+    ++modes_present;
+    const std::string name = to_string(m);
+    const std::pair<NodeKind, NodeKind> cycle[] = {{NodeKind::kSsRight, m},
+                                                   {m, NodeKind::kSsLeft},
+                                                   {NodeKind::kSsLeft, m},
+                                                   {m, NodeKind::kSsRight}};
+    for (const auto& [a, b] : cycle) {
+      if (!has_edge(a, b)) {
+        fail_graph("mode " + name + " has no cycle: edge " + to_string(a) + " -> " + to_string(b) +
+                       " is missing",
+                   "a mode's loop is SS_RIGHT -> " + name + " -> SS_LEFT -> " + name +
+                       " -> SS_RIGHT");
+      }
+    }
+    if (!has_edge(m, NodeKind::kRest)) {
+      fail_graph("mode " + name + " cannot end the walk: no edge " + name + " -> REST",
+                 "add " + name + " -> REST");
+    }
+  }
+  if (modes_present == 0) fail_graph("no DS or QS node", "add DS and/or QS with their loops");
+  if (settings_.policy == Policy::kDsOnly && node_index(NodeKind::kDs) < 0) {
+    fail_graph("policy 'ds' without a DS node", "add the DS loop or use policy graph/qs");
+  }
+  if (settings_.policy == Policy::kQsOnly && node_index(NodeKind::kQs) < 0) {
+    fail_graph("policy 'qs' without a QS node", "add the QS loop or use policy graph/ds");
+  }
+}
+
+double GaitGraph::edge_weight(int edge, bool disturbed, const CostWeights& w) const noexcept {
+  const Edge& e = edges_[edge];
+  double dst = 0.0;
+  if (disturbed) {
+    dst = e.mode == Mode::kDs   ? settings_.delta_ds
+          : e.mode == Mode::kQs ? settings_.delta_qs
+                                : 0.0;
+  }
+  return w.alpha_g * e.state_cost + w.beta_g * e.duration_s + w.gamma_g * dst + e.extra_weight;
+}
+
+double GaitGraph::path_cost(const Path& path, bool disturbed, const CostWeights& w) const noexcept {
+  double c = 0.0;
+  for (int i = 0; i < path.size; ++i) c += edge_weight(path.edges[i], disturbed, w);
+  return c;
+}
+
+bool GaitGraph::admissible(int edge, const SearchState& s) const noexcept {
+  const Edge& e = edges_[edge];
+  if (!e.enabled || e.from_node != s.node) return false;
+  const NodeKind to = nodes_[e.to_node].kind;
+  if (is_ss(to)) return s.steps_remaining > 0 && foot_of(to) == s.next_foot;
+  if (to == NodeKind::kRest) return s.steps_remaining == 0;
+  return true;  // SS -> DS/QS (a step: an SS node is only reached with steps left) and DS <-> QS
+}
+
+SearchState GaitGraph::advance(const SearchState& s, int edge) const noexcept {
+  const Edge& e = edges_[edge];
+  SearchState next = s;
+  next.node = e.to_node;
+  if (e.is_step) {
+    next.next_foot = other(foot_of(nodes_[e.from_node].kind));
+    next.steps_remaining = s.steps_remaining > 0 ? s.steps_remaining - 1 : 0;
+  }
+  return next;
+}
+
+void GaitGraph::search(const SearchState& s, int principal, bool last_switching, Path& current,
+                       double cost, Path& best, bool disturbed, const CostWeights& w,
+                       int* count) const noexcept {
+  const bool at_rest_end = current.size > 0 && nodes_[s.node].kind == NodeKind::kRest;
+  if (principal == settings_.horizon_edges || at_rest_end) {
+    if (count != nullptr) ++*count;
+    if (cost < best.cost - 1e-12) {
+      best = current;
+      best.cost = cost;
+    }
+    return;
+  }
+  for (int e : out_[s.node]) {
+    if (!admissible(e, s)) continue;
+    const bool switching = edges_[e].is_switching;
+    if (switching && last_switching) continue;
+    if (current.size >= kMaxPathEdges) continue;
+    current.edges[current.size++] = e;
+    search(advance(s, e), principal + (switching ? 0 : 1), switching, current,
+           cost + edge_weight(e, disturbed, w), best, disturbed, w, count);
+    --current.size;
+  }
+}
+
+Path GaitGraph::best_path(const SearchState& s, bool disturbed, const CostWeights& w) const
+    noexcept {
+  Path best;
+  if (s.node < 0 || s.node >= static_cast<int>(nodes_.size())) return best;
+  Path current;
+  search(s, 0, false, current, 0.0, best, disturbed, w, nullptr);
+  return best;
+}
+
+int GaitGraph::count_candidates(const SearchState& s) const noexcept {
+  if (s.node < 0 || s.node >= static_cast<int>(nodes_.size())) return 0;
+  Path best, current;
+  int count = 0;
+  search(s, 0, false, current, 0.0, best, false, settings_.weights, &count);
+  return count;
+}
+
+}  // namespace pivot::graph

@@ -1,0 +1,547 @@
+"""Scenario configuration: TOML layers checked against one schema.
+
+    cfg = load_config()                                        # the paper's defaults
+    cfg = load_config("my.toml", ["box.size=[0.5,0.35,0.25]", "walk.policy=qs"])
+    cfg["box.size"]      -> (0.5, 0.35, 0.25)
+    cfg.section("mpc")   -> {"horizon": 10, "period_s": 0.02, ...}
+    cfg.as_dict()        -> the resolved nested dict (JSON-ready; what result.json stores)
+
+Layers, the later one wins: the packaged ``configs/paper.toml`` (it sets every key: the paper's
+numbers live there and nowhere else), packaged overlays named by a scenario (``configs/sim.toml``),
+the user's ``--config`` file, then each ``--set dotted.key=value`` in order. Each layer is checked
+against ``SCHEMA`` as it is read and the merged result against the cross-key rules, so an unknown
+key, a wrong type, a value out of range, a TOML syntax error or an inconsistent pair raises one
+``ConfigError`` whose one-line message names the source, the key and what is allowed.
+
+``python -m pivotcpp.config`` prints the key table of docs/configuration.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import json
+import math
+import re
+import sys
+from collections.abc import Iterable, Mapping
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+__all__ = ["SCHEMA", "Config", "ConfigError", "Key", "load_config", "parse_override",
+           "schema_markdown"]
+
+
+class ConfigError(ValueError):
+    """A configuration the schema rejects; the message is one line naming the key."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Key:
+    """One configuration key: its kind, its allowed values and a one-line description.
+
+    kind: "float", "int", "bool", "str", "vec2", "vec3" (lists of numbers; the bounds apply to
+    each element) or "schedule" (a list of tables, see graph.schedule). Bounds: gt/ge/lt/le.
+    """
+
+    kind: str
+    doc: str
+    unit: str = ""
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    choices: tuple = ()
+    optional: bool = False  # may be left unset (None): no default exists
+
+    def allowed(self) -> str:
+        """What the key accepts, in words: "a number > 0", "one of 'ds', 'qs', 'graph'"."""
+        if self.choices:
+            return "one of " + ", ".join(json.dumps(c) for c in self.choices)
+        noun = {"float": "a number", "int": "an integer", "bool": "true or false",
+                "str": "a string", "vec2": "a list of 2 numbers", "vec3": "a list of 3 numbers",
+                "schedule": "a list of tables {from_step = N, alpha_g/beta_g/gamma_g = w}"}[
+            self.kind]
+        bounds = self._bounds()
+        if bounds:
+            noun += (", each " if self.kind.startswith("vec") else " ") + bounds
+        return noun
+
+    def _bounds(self) -> str:
+        parts = [f"{op} {v:g}" for op, v in
+                 ((">", self.gt), (">=", self.ge), ("<", self.lt), ("<=", self.le))
+                 if v is not None]
+        return " and ".join(parts)
+
+    def in_range(self, x: float) -> bool:
+        return ((self.gt is None or x > self.gt) and (self.ge is None or x >= self.ge)
+                and (self.lt is None or x < self.lt) and (self.le is None or x <= self.le))
+
+
+_POLICIES = ("ds", "qs", "graph")
+_WEIGHT = Key("float", "", ge=0.0)
+
+# Every key the project reads. Defaults are in configs/paper.toml (one source of the numbers).
+SCHEMA: dict[str, Key] = {
+    # The box walks along its body +x; the hind edge (at -x) has width size[1].
+    "box.size": Key("vec3", "edge lengths x (walking direction), y (hind-edge width), z", "m",
+                    gt=0.0),
+    "box.mass": Key("float", "mass; the inertia is the solid box's", "kg", gt=0.0),
+    "box.initial_position": Key("vec2", "world x, y of the box's centre at the start", "m"),
+    "box.initial_yaw_deg": Key("float", "yaw of the box at the start", "deg", ge=-180.0,
+                               le=180.0),
+    "table.height": Key("float", "height of the table top above the floor (z of the top)", "m",
+                        gt=0.0),
+    "table.size": Key("vec2", "x, y extent of the table top", "m", gt=0.0),
+    "table.center": Key("vec2", "world x, y of the table top's centre", "m"),
+    "friction.table": Key("float", "box-table friction coefficient", gt=0.0, le=2.0),
+    "friction.hand": Key("float", "ball-box friction coefficient (grip needs >= 0.8 or a "
+                         "25-30 N squeeze: TRAPS.md)", gt=0.0, le=2.0),
+    "hands.ball_radius": Key("float", "radius of each ball end effector", "m", gt=0.0),
+    "hands.contact_ahead": Key("float", "body x of the hand contacts, ahead of the centre "
+                               "(away from the hind edge: TRAPS.md)", "m", gt=0.0),
+    "hands.min_squeeze_n": Key("float", "minimum force each ball presses along the face "
+                               "normal", "N", ge=0.0),
+    "gait.step_length": Key("float", "distance the swinging hind foot travels along the "
+                            "walking direction per step (about w sin(theta))", "m", gt=0.0),
+    "gait.pitch_ds_deg": Key("float", "DS key pose: front lifted about the hind edge by this",
+                             "deg", gt=0.0, lt=45.0),
+    "gait.pitch_ss_deg": Key("float", "SS key pose: front lifted by this", "deg", gt=0.0,
+                             lt=45.0),
+    "gait.roll_ss_deg": Key("float", "SS key pose: the free hind foot lifted by this roll",
+                            "deg", gt=0.0, lt=45.0),
+    "graph.alpha_g": dataclasses.replace(_WEIGHT, doc="weight of J_s (pose change along the "
+                                                      "path) in J_path"),
+    "graph.beta_g": dataclasses.replace(_WEIGHT, doc="weight of J_t (time along the path)"),
+    "graph.gamma_g": dataclasses.replace(_WEIGHT, doc="weight of J_dst (disturbance cost)"),
+    "graph.delta_ds": Key("float", "J_dst of a DS path after a disturbance", gt=0.0),
+    "graph.delta_qs": Key("float", "J_dst of a QS path after a disturbance", ge=0.0),
+    "graph.path_edges": Key("int", "edges n in a candidate path (the paper: 4)", ge=1, le=16),
+    "graph.rest_s": Key("float", "duration of REST -> SS (start) and of the last edge -> REST "
+                        "(end)", "s", gt=0.0),
+    "graph.ds_swing_s": Key("float", "duration of SS -> DS (yaw swing, land on the hind edge)",
+                            "s", gt=0.0),
+    "graph.ds_lift_s": Key("float", "duration of DS -> SS (lift the other foot)", "s", gt=0.0),
+    "graph.qs_swing_s": Key("float", "duration of SS -> QS (yaw swing, land on the face)", "s",
+                            gt=0.0),
+    "graph.qs_lift_s": Key("float", "duration of QS -> SS (lift front and foot)", "s", gt=0.0),
+    "graph.schedule": Key("schedule", "J_path weights from a step on (from_step counts from 0); "
+                          "empty: alpha_g, beta_g, gamma_g throughout"),
+    "disturbance.euler_thr_deg": Key("float", "an Euler-angle jump between samples of at least "
+                                     "this is a disturbance", "deg", gt=0.0),
+    "disturbance.force_thr_n": Key("float", "a hand-force jump between samples of at least "
+                                   "this is a disturbance", "N", gt=0.0),
+    "mpc.horizon": Key("int", "prediction steps n_p", ge=1, le=200),
+    "mpc.period_s": Key("float", "prediction period T", "s", gt=0.0),
+    "mpc.alpha": Key("float", "weight of the state error (the paper's alpha)", gt=0.0),
+    "mpc.beta": Key("float", "weight of the hand forces (the paper's beta)", "1/N^2", ge=0.0),
+    "mpc.f_max": Key("float", "upper bound of each hand's normal force", "N", gt=0.0),
+    "mpc.no_slip": Key("bool", "constrain the pivot's ground reaction to the friction "
+                       "pyramid"),
+    "walk.steps": Key("int", "steps to walk (ignored when walk.distance is set)", ge=1,
+                      le=100),
+    "walk.distance": Key("float", "target advance of the box's centre along its walking "
+                         "direction; unset: walk.steps decides", "m", gt=0.0, optional=True),
+    "walk.policy": Key("str", "gait: DS only, QS only, or chosen by the graph",
+                       choices=_POLICIES),
+    "walk.timeout_s": Key("float", "simulated time after which a walk fails", "s", gt=0.0),
+    "success.position_tol_m": Key("float", "final box position error for success", "m",
+                                  gt=0.0),
+    "success.yaw_tol_deg": Key("float", "final yaw error for success", "deg", gt=0.0),
+    "success.support_slip_tol_m": Key("float", "largest slip of a support foot for success",
+                                      "m", gt=0.0),
+    "success.step_length_tol_m": Key("float", "each step's advance_m within gait.step_length "
+                                     "+- this", "m", gt=0.0),
+    "success.tip_over_deg": Key("float", "a tilt (roll or pitch) beyond this is a tip-over",
+                                "deg", gt=0.0, le=90.0),
+    "sim.dt": Key("float", "physics step", "s", gt=0.0, le=0.01),
+    "sim.control_period_s": Key("float", "controller tick period (a multiple of sim.dt)", "s",
+                                gt=0.0),
+    "sim.seed": Key("int", "seed of every random choice in a run", ge=0),
+    "sim.gui": Key("bool", "open PyBullet's GUI (set by --gui)"),
+    "video.fps": Key("float", "frame rate of --video", "1/s", gt=0.0, le=120.0),
+    "video.width": Key("int", "frame width of --video", "px", ge=16, le=4096),
+    "video.height": Key("int", "frame height of --video", "px", ge=16, le=4096),
+}
+
+_SCHEDULE_WEIGHTS = ("alpha_g", "beta_g", "gamma_g")
+_KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$")
+
+
+def _show(value: Any) -> str:
+    """A value as TOML spells it: strings quoted, lists in brackets, true/false."""
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, float):
+        return repr(value)
+    return json.dumps(value, default=str)  # TOML dates and times print as text
+
+
+def _kind_of(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check_value(key: str, spec: Key, value: Any) -> Any:
+    """The value converted to its stored form, or ConfigError naming the key."""
+
+    def bad(got: Any = value) -> ConfigError:
+        return ConfigError(f"{key} must be {spec.allowed()}{_unit(spec)}, got {_show(got)}"
+                           + ("" if _number(got) or isinstance(got, list)
+                              else f" ({_kind_of(got)})"))
+
+    if spec.kind == "float":
+        if not _number(value):
+            raise bad()
+        if not math.isfinite(value) or not spec.in_range(value):
+            raise bad()
+        return float(value)
+    if spec.kind == "int":
+        if not isinstance(value, int) or isinstance(value, bool) or not spec.in_range(value):
+            raise bad()
+        return value
+    if spec.kind == "bool":
+        if not isinstance(value, bool):
+            raise bad()
+        return value
+    if spec.kind == "str":
+        if not isinstance(value, str) or (spec.choices and value not in spec.choices):
+            raise bad()
+        return value
+    if spec.kind in ("vec2", "vec3"):
+        n = int(spec.kind[-1])
+        if not isinstance(value, list) or len(value) != n:
+            raise bad()
+        for x in value:
+            if not _number(x) or not math.isfinite(x) or not spec.in_range(x):
+                raise bad()
+        return tuple(float(x) for x in value)
+    if spec.kind == "schedule":
+        return _check_schedule(key, spec, value)
+    raise AssertionError(f"unknown kind {spec.kind}")  # a bug in SCHEMA
+
+
+def _check_schedule(key: str, spec: Key, value: Any) -> tuple:
+    if not isinstance(value, list):
+        raise ConfigError(f"{key} must be {spec.allowed()}, got {_show(value)}")
+    entries, last = [], -1
+    for i, entry in enumerate(value):
+        where = f"{key}[{i}]"
+        if not isinstance(entry, dict):
+            raise ConfigError(f"{where} must be a table {{from_step = N, ...}}, got "
+                              f"{_show(entry)}")
+        unknown = sorted(set(entry) - {"from_step", *_SCHEDULE_WEIGHTS})
+        if unknown:
+            raise ConfigError(f"unknown key '{where}.{unknown[0]}' (allowed: from_step, "
+                              + ", ".join(_SCHEDULE_WEIGHTS) + ")")
+        step = entry.get("from_step")
+        if not isinstance(step, int) or isinstance(step, bool) or step < 0:
+            raise ConfigError(f"{where}.from_step must be an integer >= 0, got "
+                              f"{_show(step) if step is not None else 'nothing'}")
+        if step <= last:
+            raise ConfigError(f"{where}.from_step = {step} must be > the previous entry's "
+                              f"{last} (entries in increasing from_step)")
+        last = step
+        weights = {name: _check_value(f"{where}.{name}", _WEIGHT, entry[name])
+                   for name in _SCHEDULE_WEIGHTS if name in entry}
+        entries.append(MappingProxyType({"from_step": step, **weights}))
+    return tuple(entries)
+
+
+def _unit(spec: Key) -> str:
+    return f" ({spec.unit})" if spec.unit else ""
+
+
+def _sections() -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    for key in SCHEMA:
+        section, _, rest = key.partition(".")
+        out.setdefault(section, []).append(rest)
+    return out
+
+
+def _unknown(path: str) -> ConfigError:
+    sections = _sections()
+    section, _, rest = path.partition(".")
+    if section not in sections:
+        near = difflib.get_close_matches(section, sections, n=1)
+        hint = f"did you mean '{near[0]}'? " if near else ""
+        what = "key" if rest else "section"
+        return ConfigError(f"unknown {what} '{path}' ({hint}sections: {', '.join(sections)})")
+    near = difflib.get_close_matches(rest, sections[section], n=1)
+    hint = f"did you mean '{section}.{near[0]}'? " if near else ""
+    return ConfigError(f"unknown key '{path}' ({hint}{section} has: "
+                       f"{', '.join(sorted(sections[section]))})")
+
+
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested TOML tables → {dotted key: value}, stopping at schema keys; unknown keys raise."""
+    flat: dict[str, Any] = {}
+    for name, value in table.items():
+        path = f"{prefix}{name}"
+        if path in SCHEMA:
+            flat[path] = value
+        elif any(k.startswith(path + ".") for k in SCHEMA):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{path} must be a table ([{path}] with its keys), got "
+                                  f"{_show(value)}")
+            flat.update(_flatten(value, path + "."))
+        else:
+            raise _unknown(path)
+    return flat
+
+
+def _check_layer(flat: Mapping[str, Any]) -> dict[str, Any]:
+    return {key: _check_value(key, SCHEMA[key], value) for key, value in flat.items()}
+
+
+def _cross_check(values: Mapping[str, Any]) -> None:
+    """Rules between keys; each message names both keys and the reason."""
+    size = values["box.size"]
+    rules = [
+        (values["gait.step_length"] < size[1],
+         f"gait.step_length = {_show(values['gait.step_length'])} must be < box.size[1] = "
+         f"{_show(size[1])} (a step is w sin(theta) with w the hind edge's width)"),
+        (values["hands.contact_ahead"] < size[0] / 2,
+         f"hands.contact_ahead = {_show(values['hands.contact_ahead'])} must be < box.size[0]/2"
+         f" = {_show(size[0] / 2)} (the contacts are on the side faces)"),
+        (values["hands.ball_radius"] < size[2] / 2,
+         f"hands.ball_radius = {_show(values['hands.ball_radius'])} must be < box.size[2]/2 = "
+         f"{_show(size[2] / 2)} (the balls press at mid-height and must clear the table)"),
+        (values["hands.min_squeeze_n"] < values["mpc.f_max"],
+         f"hands.min_squeeze_n = {_show(values['hands.min_squeeze_n'])} must be < mpc.f_max = "
+         f"{_show(values['mpc.f_max'])} (the normal force lies between them)"),
+        (values["graph.delta_ds"] > values["graph.delta_qs"],
+         f"graph.delta_ds = {_show(values['graph.delta_ds'])} must be > graph.delta_qs = "
+         f"{_show(values['graph.delta_qs'])} (a disturbance hurts DS more: the paper)"),
+        (values["graph.ds_swing_s"] < values["graph.qs_swing_s"],
+         f"graph.ds_swing_s = {_show(values['graph.ds_swing_s'])} must be < graph.qs_swing_s = "
+         f"{_show(values['graph.qs_swing_s'])} (DS is the fast mode)"),
+        (values["graph.ds_lift_s"] < values["graph.qs_lift_s"],
+         f"graph.ds_lift_s = {_show(values['graph.ds_lift_s'])} must be < graph.qs_lift_s = "
+         f"{_show(values['graph.qs_lift_s'])} (DS is the fast mode)"),
+        (values["success.step_length_tol_m"] < values["gait.step_length"],
+         f"success.step_length_tol_m = {_show(values['success.step_length_tol_m'])} must be < "
+         f"gait.step_length = {_show(values['gait.step_length'])}"),
+    ]
+    centre, half = values["table.center"], [s / 2 for s in values["table.size"]]
+    start = values["box.initial_position"]
+    rules.append((all(abs(start[i] - centre[i]) < half[i] for i in range(2)),
+                  f"box.initial_position = {_show(start)} must be on the table top (table.center"
+                  f" = {_show(centre)} +- table.size/2 = {_show(half)})"))
+    dt, period = values["sim.dt"], values["sim.control_period_s"]
+    ratio = period / dt
+    rules.append((ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) < 1e-6,
+                  f"sim.control_period_s = {_show(period)} must be a whole multiple of sim.dt = "
+                  f"{_show(dt)} (the plant steps whole physics steps per tick)"))
+    for ok, message in rules:
+        if not ok:
+            raise ConfigError(message)
+
+
+def _freeze(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_freeze(v) for v in value)
+    if isinstance(value, dict):
+        return MappingProxyType({k: _freeze(v) for k, v in value.items()})
+    return value
+
+
+def _thaw(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_thaw(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _thaw(v) for k, v in value.items()}
+    return value
+
+
+class Config(Mapping):
+    """A resolved, validated, immutable configuration: every key of SCHEMA has a value.
+
+    A read-only mapping from dotted key to value (vectors as tuples, walk.distance None when
+    unset); ``as_dict()`` gives the nested plain dict, ``with_overrides()`` a new Config.
+    """
+
+    __slots__ = ("_values",)
+
+    def __init__(self, values: Mapping[str, Any]):
+        for key in values:
+            if key not in SCHEMA:
+                raise _unknown(key)
+        given = {k: _thaw(v) for k, v in values.items() if v is not None}
+        missing = [k for k in SCHEMA if k not in given and not SCHEMA[k].optional]
+        if missing:
+            raise ConfigError(f"{missing[0]} has no value (every key needs one; "
+                              f"configs/paper.toml sets them all)")
+        checked = _check_layer(given)
+        resolved = {k: _freeze(checked.get(k)) for k in SCHEMA}
+        _cross_check(resolved)
+        object.__setattr__(self, "_values", MappingProxyType(resolved))
+
+    def __setattr__(self, name, value):
+        raise AttributeError("Config is immutable: use with_overrides()")
+
+    def __getitem__(self, key: str) -> Any:
+        return self._values[key]  # a KeyError for unknown keys, as a Mapping should
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"Config({dict(self._values)!r})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Config) and dict(self._values) == dict(other._values)
+
+    def __hash__(self):
+        return hash(json.dumps(self.as_dict(), sort_keys=True))
+
+    def as_dict(self) -> dict[str, Any]:
+        """The nested plain dict ({"box": {"size": [0.6, 0.4, 0.2], ...}, ...})."""
+        nested: dict[str, Any] = {}
+        for key, value in self._values.items():
+            *parents, leaf = key.split(".")
+            node = nested
+            for p in parents:
+                node = node.setdefault(p, {})
+            node[leaf] = _thaw(value)
+        return nested
+
+    def section(self, name: str) -> dict[str, Any]:
+        """One top-level table as a plain dict: ``cfg.section("mpc")["horizon"]``."""
+        if name not in _sections():
+            raise KeyError(f"no section {name!r} (sections: {', '.join(_sections())})")
+        return self.as_dict()[name]
+
+    def with_overrides(self, overrides: Iterable[str], source: str = "--set") -> Config:
+        """A new Config with "dotted.key=value" strings applied in order."""
+        merged = {k: _thaw(v) for k, v in self._values.items()}
+        for text in overrides:
+            merged.update(_with_source(source, text, lambda t=text: _override_layer(t)))
+        return _with_source("config", "", lambda: Config(merged))
+
+    def replace(self, values: Mapping[str, Any]) -> Config:
+        """A new Config with these {dotted key: value} pairs (checked like a file's)."""
+        for key in values:
+            if key not in SCHEMA:
+                raise _unknown(key)
+        merged = {k: _thaw(v) for k, v in self._values.items()}
+        merged.update(_check_layer({k: _thaw(v) for k, v in values.items()}))
+        return _with_source("config", "", lambda: Config(merged))
+
+
+def _with_source(source: str, text: str, fn):
+    """Runs fn, prefixing a ConfigError's message with where the value came from."""
+    try:
+        return fn()
+    except ConfigError as exc:
+        where = f"{source} {text}".strip() if text else source
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """"dotted.key=value" → (key, value). The value is parsed as TOML (``[0.5, 0.35, 0.25]``,
+    ``"qs"``, ``2``, ``true``); a bare word that is not TOML (``qs``) is taken as a string."""
+    key, sep, raw = text.partition("=")
+    key, raw = key.strip(), raw.strip()
+    if not sep or not _KEY_RE.match(key):
+        raise ConfigError("expected dotted.key=value (e.g. box.mass=2.0)")
+    if not raw:
+        raise ConfigError(f"{key}: no value after '='")
+    try:
+        return key, tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError as exc:
+        if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", raw):
+            return key, raw  # a bare word: the string fallback
+        raise ConfigError(f"{key}: '{raw}' is not a TOML value ({exc})") from None
+
+
+def _override_layer(text: str) -> dict[str, Any]:
+    key, value = parse_override(text)
+    if key not in SCHEMA:
+        # A sub-key of a schedule entry is not settable alone: name the whole key.
+        raise _unknown(key)
+    return _check_layer({key: value})
+
+
+def _read_toml(text: str, source: str) -> dict[str, Any]:
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: TOML syntax error: {exc}") from None
+    return _with_source(source, "", lambda: _check_layer(_flatten(table)))
+
+
+def _packaged(name: str) -> tuple[str, str]:
+    resource = resources.files("pivotcpp") / "configs" / f"{name}.toml"
+    try:
+        return resource.read_text(encoding="utf-8"), f"configs/{name}.toml"
+    except FileNotFoundError:
+        names = sorted(p.name[:-5] for p in (resources.files("pivotcpp") / "configs").iterdir()
+                       if p.name.endswith(".toml"))
+        raise ConfigError(f"no packaged config '{name}' (have: {', '.join(names)})") from None
+
+
+def packaged_configs() -> list[str]:
+    """Names of the packaged TOML files (paper, sim, exp1, ...)."""
+    return sorted(p.name[:-5] for p in (resources.files("pivotcpp") / "configs").iterdir()
+                  if p.name.endswith(".toml"))
+
+
+def load_config(path: str | Path | None = None, overrides: Iterable[str] = (), *,
+                overlays: Iterable[str] = ()) -> Config:
+    """The resolved configuration: paper.toml, then each packaged overlay (by name, e.g.
+    "sim"), then the file at ``path``, then each "dotted.key=value" override.
+
+    Raises ConfigError (a ValueError) with a one-line message naming the source and the key.
+    """
+    if isinstance(overrides, str):
+        raise TypeError("overrides is a list of 'dotted.key=value' strings, not one string")
+    values = _read_toml(*_packaged("paper"))
+    for name in overlays:
+        values.update(_read_toml(*_packaged(name)))
+    if path is not None:
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"--config {path}: cannot read it ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise ConfigError(f"--config {path}: not a UTF-8 text file") from None
+        values.update(_read_toml(text, str(path)))
+    for text in overrides:
+        values.update(_with_source("--set", text, lambda t=text: _override_layer(t)))
+    values = {k: _thaw(v) for k, v in values.items()}
+    return _with_source("config", "", lambda: Config(values))
+
+
+def schema_markdown() -> str:
+    """The key table of docs/configuration.md, defaults from configs/paper.toml."""
+    defaults = load_config()
+    lines = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
+    for key, spec in SCHEMA.items():
+        value = defaults[key]
+        shown = "unset" if value is None else ("[]" if value == () else _show(value))
+        allowed = spec.allowed() + _unit(spec)
+        lines.append(f"| `{key}` | `{shown}` | {allowed} | {spec.doc} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.stdout.write(schema_markdown() + "\n")

@@ -1,0 +1,90 @@
+"""Figures of a walk (matplotlib, Agg): footprints (the paper's Fig. gaitSimu) and Euler angles
+against their reference (Figs. dsCam / qsCam)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .results import RunRecord  # noqa: E402
+
+_MODE_SHADE = {"DS": "#dbe9f6", "QS": "#fbe3cf"}
+_EDGE_WIDTH = {"DS": 1.5, "QS": 4.5}  # the paper: wider line QS, thinner DS
+
+
+def plot_footprints(run: RunRecord, path: str | Path, *,
+                    box_length: float | None = None, title: str | None = None) -> Path:
+    """Top view of the footprints: the hind support feet as blue squares, the hind edge joining
+    them in red (thick: QS, thin: DS), the swinging foot's arc dashed in black; with
+    box_length, a faint outline of the box at each landing."""
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=120)
+    for fp in run.footprints:
+        right, left = fp.feet_xy
+        if box_length is not None:
+            edge = left - right
+            forward = np.array([edge[1], -edge[0]]) / max(np.linalg.norm(edge), 1e-12)
+            outline = np.array([right, left, left + box_length * forward,
+                                right + box_length * forward, right])
+            ax.plot(outline[:, 0], outline[:, 1], color="0.8", lw=0.8, zorder=1)
+        ax.plot([right[0], left[0]], [right[1], left[1]], color="tab:red",
+                lw=_EDGE_WIDTH.get(fp.mode, 1.5), solid_capstyle="butt", zorder=2)
+        ax.plot(fp.feet_xy[:, 0], fp.feet_xy[:, 1], "s", color="tab:blue", ms=7, zorder=3)
+        if fp.step is not None:
+            ax.annotate(str(fp.step + 1), fp.feet_xy.mean(axis=0), textcoords="offset points",
+                        xytext=(6, 0), fontsize=8, color="0.3")
+        arc = fp.swing_arc_xy
+        if len(arc) >= 2:
+            ax.plot(arc[:, 0], arc[:, 1], "--", color="black", lw=1.0, zorder=2)
+            ax.annotate("", xy=arc[-1], xytext=arc[-2],
+                        arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.0})
+    ax.plot([], [], "s", color="tab:blue", label="support feet")
+    ax.plot([], [], color="tab:red", lw=_EDGE_WIDTH["QS"], label="hind edge, QS")
+    ax.plot([], [], color="tab:red", lw=_EDGE_WIDTH["DS"], label="hind edge, DS")
+    ax.plot([], [], "--", color="black", lw=1.0, label="swing")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    modes = " ".join(s.mode for s in run.steps)
+    ax.set_title(title or f"Footprints: {run.name} ({modes})")
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_euler(run: RunRecord, path: str | Path, *, title: str | None = None) -> Path:
+    """Roll, pitch and yaw of the box against time (solid) with the graph's reference
+    (dashed); steps shaded by mode, mode switches and disturbances marked."""
+    path = Path(path)
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(6.4, 6.0), dpi=120)
+    for k, (ax, label) in enumerate(zip(axes, ("roll", "pitch", "yaw"))):
+        for step in run.steps:
+            ax.axvspan(step.t_start, step.t_end, color=_MODE_SHADE[step.mode], lw=0, zorder=0)
+            ax.axvline(step.t_start, color="0.75", lw=0.5, zorder=0)
+        ax.plot(run.t, run.euler_deg[:, k], color="tab:blue", lw=1.3, label="measured")
+        ax.plot(run.t, run.euler_ref_deg[:, k], "--", color="black", lw=1.0, label="reference")
+        for switch in run.mode_switches:
+            ax.axvline(switch.t, color="tab:purple", ls=":", lw=1.0)
+        for dist in run.disturbances:
+            ax.axvline(dist.t, color="tab:red", lw=1.0)
+            if dist.detected_t is not None:
+                ax.axvline(dist.detected_t, color="tab:red", ls="--", lw=0.8)
+        ax.set_ylabel(f"{label} (deg)")
+        ax.grid(True, lw=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t (s)")
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in _MODE_SHADE.values()]
+    axes[-1].legend(handles, [f"{m} step" for m in _MODE_SHADE], loc="lower right", fontsize=8)
+    fig.suptitle(title or f"Euler angles: {run.name}")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

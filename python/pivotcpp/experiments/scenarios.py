@@ -1,0 +1,187 @@
+"""The scenarios of ``pivotcpp run``: each walks the box one or more times through a driver and
+writes DIR/result.json (docs/results-format.md), its tables and its figures.
+
+- ``sim``: the paper's simulation: the J_path weights change after the first step
+  (configs/sim.toml), so the graph walks QS once, then DS three times; footprints figure.
+- ``exp1``: the paper's Experiment 1: two steps DS only, two steps QS only; Table 1 beside the
+  paper's (table1.md, table1.json) and Euler-angle figures.
+- ``walk``: one walk as the configuration says.
+
+A driver is ``run_walk(config, plant_name, name, policy, progress, video) -> RunRecord``
+(pivotcpp.experiments.driver): ``policy`` is "ds", "qs" or "graph" (config["walk.policy"] says
+the same), ``progress`` a ``Progress`` callable (experiments/progress.py), ``video`` a
+``VideoWriter`` or None (experiments/video.py). Scenarios take any callable of that shape,
+which is how the tests run them without a plant.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+from ..config import Config
+from .progress import Progress, SimTimeBar
+from .results import RunRecord, write_result
+from .tables import summary_markdown, summary_rows, table1_markdown, table1_rows
+from .video import VideoWriter
+
+RunWalk = Callable[[Config, str, str, str, Optional[Progress], Optional[VideoWriter]],
+                   RunRecord]
+
+# Packaged overlays (configs/<name>.toml) applied over paper.toml before the user's config.
+OVERLAYS: dict[str, tuple[str, ...]] = {"sim": ("sim",), "exp1": ("exp1",), "walk": ()}
+PAPER_SIM_MODES = ("QS", "DS", "DS", "DS")  # the paper's simulation: QS once, then DS three times
+
+
+class DriverMissing(RuntimeError):
+    """pivotcpp.experiments.driver is not in this build."""
+
+
+@dataclass
+class ScenarioResult:
+    """What a scenario wrote: result.json's document and path, every file, a Markdown
+    summary to print, and notes (e.g. "wrote a GIF, no ffmpeg")."""
+
+    scenario: str
+    document: dict[str, Any]
+    result_path: Path
+    files: list[Path] = field(default_factory=list)
+    summary: str = ""
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return all(run["success"] for run in self.document["runs"])
+
+
+def _default_driver() -> RunWalk:
+    try:
+        from .driver import run_walk
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__package__}.driver":
+            raise
+        raise DriverMissing("the walking driver (pivotcpp.experiments.driver) is not in this "
+                            "build yet") from None
+    return run_walk
+
+
+class _Session:
+    """One scenario's shared settings: walks runs, collects files and notes."""
+
+    def __init__(self, scenario: str, config: Config, plant: str, out_dir: Path,
+                 progress: bool, video: Path | None, run_walk: RunWalk | None, runs: int):
+        self.scenario, self.config, self.plant = scenario, config, plant
+        self.out_dir = Path(out_dir)
+        self.progress, self.video, self.runs = progress, video, runs
+        self.run_walk = run_walk if run_walk is not None else _default_driver()
+        self.files: list[Path] = []
+        self.notes: list[str] = []
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+
+    def walk(self, config: Config, name: str, policy: str) -> RunRecord:
+        writer = None
+        if self.video is not None:
+            path = self.video if self.runs == 1 else self.video.with_name(
+                f"{self.video.stem}_{name}{self.video.suffix}")
+            writer = VideoWriter(path, config["video.fps"], config["video.width"],
+                                 config["video.height"])
+        desc = name if name == self.scenario else f"{self.scenario} {name}"
+        with SimTimeBar(desc, enabled=self.progress) as bar:
+            try:
+                record = self.run_walk(config, self.plant, name, policy, bar, writer)
+            finally:
+                written = writer.close() if writer is not None else None
+        if written is not None:
+            self.files.append(written)
+            if writer.note:
+                self.notes.append(writer.note)
+        if record.name != name or record.gait_policy != policy:
+            raise RuntimeError(f"the driver returned run {record.name!r} ({record.gait_policy}) "
+                               f"for {name!r} ({policy})")
+        return record
+
+    def finish(self, runs: list[RunRecord], table: list[dict[str, Any]], summary: str
+               ) -> ScenarioResult:
+        path = write_result(self.out_dir, self.scenario, self.plant, self.config, runs, table)
+        files = [path, *(self.out_dir / f"{r.name}_series.npz" for r in runs), *self.files]
+        return ScenarioResult(self.scenario, json.loads(path.read_text()), path, files,
+                              summary, self.notes)
+
+
+def run_sim(config: Config, *, plant: str = "hands", out_dir: str | Path,
+            progress: bool = True, video: Path | None = None,
+            run_walk: RunWalk | None = None) -> ScenarioResult:
+    """The paper's simulation (config: paper.toml + configs/sim.toml): QS for one step, then DS
+    for three, chosen by the graph; footprints_sim.png and euler_sim.png."""
+    from .plots import plot_euler, plot_footprints
+
+    s = _Session("sim", config, plant, out_dir, progress, video, run_walk, runs=1)
+    run = s.walk(config, "sim", config["walk.policy"])
+    s.files.append(plot_footprints(run, s.out_dir / "footprints_sim.png",
+                                   box_length=config["box.size"][0],
+                                   title="Footprints (paper: QS for one step, then DS for three)"))
+    s.files.append(plot_euler(run, s.out_dir / "euler_sim.png"))
+    rows = summary_rows([run])
+    rows[0]["paper_modes"] = " ".join(PAPER_SIM_MODES)
+    modes = tuple(step.mode for step in run.steps)
+    summary = summary_markdown(rows) + (
+        f"\n\nModes: {' '.join(modes) or 'none'}; the paper's simulation: "
+        f"{' '.join(PAPER_SIM_MODES)}" + ("" if modes == PAPER_SIM_MODES else " (they differ)"))
+    return s.finish([run], rows, summary)
+
+
+def run_exp1(config: Config, *, plant: str = "hands", out_dir: str | Path,
+             progress: bool = True, video: Path | None = None,
+             run_walk: RunWalk | None = None) -> ScenarioResult:
+    """The paper's Experiment 1: walk.steps (2) steps DS only, then QS only; Table 1 beside the
+    paper's (table1.md, table1.json), euler_ds.png / euler_qs.png (the paper's Figs. dsCam,
+    qsCam) and footprints_ds.png / footprints_qs.png."""
+    from .plots import plot_euler, plot_footprints
+
+    s = _Session("exp1", config, plant, out_dir, progress, video, run_walk, runs=2)
+    runs = {}
+    for mode in ("DS", "QS"):
+        policy = mode.lower()
+        runs[mode] = s.walk(config.replace({"walk.policy": policy}), policy, policy)
+        s.files.append(plot_euler(runs[mode], s.out_dir / f"euler_{policy}.png",
+                                  title=f"Euler angles, {mode} only (paper: Fig. {policy}Cam)"))
+        s.files.append(plot_footprints(runs[mode], s.out_dir / f"footprints_{policy}.png",
+                                       box_length=config["box.size"][0]))
+    rows = table1_rows(runs)
+    markdown = table1_markdown(rows)
+    (s.out_dir / "table1.md").write_text(markdown + "\n")
+    (s.out_dir / "table1.json").write_text(json.dumps(rows, indent=2, allow_nan=False) + "\n")
+    s.files += [s.out_dir / "table1.md", s.out_dir / "table1.json"]
+    return s.finish([runs["DS"], runs["QS"]], rows, markdown)
+
+
+def run_walk_scenario(config: Config, *, plant: str = "hands", out_dir: str | Path,
+                      progress: bool = True, video: Path | None = None,
+                      run_walk: RunWalk | None = None) -> ScenarioResult:
+    """One walk as the configuration says (walk.policy, walk.steps or walk.distance);
+    footprints_walk.png and euler_walk.png."""
+    from .plots import plot_euler, plot_footprints
+
+    s = _Session("walk", config, plant, out_dir, progress, video, run_walk, runs=1)
+    run = s.walk(config, "walk", config["walk.policy"])
+    s.files.append(plot_footprints(run, s.out_dir / "footprints_walk.png",
+                                   box_length=config["box.size"][0]))
+    s.files.append(plot_euler(run, s.out_dir / "euler_walk.png"))
+    rows = summary_rows([run])
+    return s.finish([run], rows, summary_markdown(rows))
+
+
+SCENARIOS: dict[str, Callable[..., ScenarioResult]] = {
+    "sim": run_sim, "exp1": run_exp1, "walk": run_walk_scenario}
+
+
+def run_scenario(name: str, config: Config, **kwargs: Any) -> ScenarioResult:
+    """SCENARIOS[name](config, **kwargs); config should come from
+    ``load_config(..., overlays=OVERLAYS[name])``."""
+    try:
+        scenario = SCENARIOS[name]
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r} (have: {', '.join(SCENARIOS)})") from None
+    return scenario(config, **kwargs)

@@ -1,0 +1,13 @@
+"""PyBullet plants for the pivoting gait (the only part of pivotcpp that knows PyBullet).
+
+``HandsPlant``: a table, the AprilTag-textured box and two force-driven balls standing in for the
+arms. See docs/plant.md.
+"""
+
+from .camera import Camera, camera_views
+from .config import PlantConfig
+from .hands import HANDS, HandsPlant, box_inertia_diagonal, box_vertices_body
+from .tags import FaceTag, face_tags
+
+__all__ = ["HANDS", "Camera", "FaceTag", "HandsPlant", "PlantConfig", "box_inertia_diagonal",
+           "box_vertices_body", "camera_views", "face_tags"]

@@ -1,0 +1,132 @@
+"""The plant's parameters, read once from the scenario configuration and validated."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+TABLE_HEIGHT_M = 0.8  # api-contract.md: the table top is the plane z = 0.8 m
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Everything the ``hands`` plant needs. Units SI (m, kg, s, N, rad).
+
+    Built from a scenario configuration by ``from_mapping``: nested (``cfg["box"]["size"]``) or
+    flat dotted (``cfg["box.size"]``) keys, missing keys take these defaults, other sections of
+    the scenario are ignored.
+    """
+
+    # box.* — the object
+    box_size: tuple = (0.6, 0.4, 0.2)
+    box_mass: float = 1.4
+    box_initial_position: tuple = (0.0, 0.0)  # xy of the centre; z = table top + size_z / 2
+    box_initial_yaw_deg: float = 0.0  # degrees (the scenario config's key)
+    # friction.* — pair coefficients (the box's own coefficient is 1: Bullet multiplies them)
+    friction_table: float = 0.5
+    friction_hand: float = 0.8
+    # table.*
+    table_height: float = TABLE_HEIGHT_M
+    table_size: tuple = (1.6, 1.2)  # xy extent of the top
+    table_center: tuple = (0.2, 0.0)  # xy of the top's centre
+    # hands.* — the two balls and their drive
+    hands_ball_radius: float = 0.03
+    hands_contact_ahead: float = 0.2  # body x of both contacts (ahead of the CoM)
+    hands_ball_mass: float = 0.8
+    hands_ball_inertia: float = 1.0  # kg m², each axis: large on purpose (TRAPS.md)
+    hands_kp_tangential: float = 4000.0  # N/m, PD along the face
+    hands_kd_tangential: float = 120.0  # N s/m
+    hands_kd_normal: float = 40.0  # N s/m, damping on the normal velocity error
+    hands_kp_normal: float = 0.0  # N/m, optional weak spring along the normal (off)
+    hands_kp_orientation: float = 400.0  # N m/rad
+    hands_kd_orientation: float = 60.0  # N m s/rad
+    hands_contact_tolerance: float = 1e-3  # m: contact reported when the gap is below this
+    # sim.*
+    sim_dt: float = 0.001  # physics step, s
+    sim_control_period_s: float = 0.01  # one plant.step(), a whole number of physics steps
+    sim_solver_iterations: int = 50
+    sim_gravity: float = 9.81
+    sim_settle_steps: int = 20  # physics steps run by reset() before the first sensors
+    sim_gui: bool = False  # HandsPlant(gui=None) takes it from here
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.sim_control_period_s / self.sim_dt))
+
+    @classmethod
+    def from_mapping(cls, config: Mapping | None = None, **overrides) -> PlantConfig:
+        """Read the plant's keys (``box.size``, ``friction.table``, ``hands.ball_radius``,
+        ``sim.dt``, ...) from ``config``; ``overrides`` use the field names (``box_size=...``)."""
+        values = {}
+        for f in fields(cls):
+            section, key = f.name.split("_", 1)
+            value = _lookup(config or {}, section, key)
+            if value is not None:
+                values[f.name] = value
+        values.update(overrides)
+        return cls(**values)
+
+    def with_values(self, **changes) -> PlantConfig:
+        return replace(self, **changes)
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            key = f.name.replace("_", ".", 1)
+            if isinstance(f.default, bool):
+                if not isinstance(value, (bool, np.bool_)):
+                    raise ValueError(f"{key}: expected true or false, got {value!r}")
+                object.__setattr__(self, f.name, bool(value))
+            elif isinstance(f.default, tuple):
+                arr = np.asarray(value, float).reshape(-1)
+                if arr.shape != (len(f.default),) or not np.all(np.isfinite(arr)):
+                    raise ValueError(f"{key}: expected {len(f.default)} finite numbers, "
+                                     f"got {value!r}")
+                object.__setattr__(self, f.name, tuple(float(v) for v in arr))
+            else:
+                try:
+                    number = float(value)
+                except (TypeError, ValueError):
+                    raise ValueError(f"{key}: expected a number, got {value!r}") from None
+                if not math.isfinite(number):
+                    raise ValueError(f"{key}: expected a finite number, got {value!r}")
+                object.__setattr__(self, f.name, type(f.default)(number))
+        positive = ("box_mass", "table_height", "hands_ball_radius", "hands_ball_mass",
+                    "hands_ball_inertia", "sim_dt", "sim_control_period_s",
+                    "sim_solver_iterations", "hands_contact_tolerance")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name.replace('_', '.', 1)}: must be > 0, "
+                                 f"got {getattr(self, name)}")
+        non_negative = ("friction_table", "friction_hand", "hands_kp_tangential",
+                        "hands_kd_tangential", "hands_kd_normal", "hands_kp_normal",
+                        "hands_kp_orientation", "hands_kd_orientation", "sim_gravity",
+                        "sim_settle_steps")
+        for name in non_negative:
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name.replace('_', '.', 1)}: must be >= 0, "
+                                 f"got {getattr(self, name)}")
+        if min(self.box_size) <= 0 or min(self.table_size) <= 0:
+            raise ValueError(f"box.size and table.size must be positive, got {self.box_size}, "
+                             f"{self.table_size}")
+        ratio = self.sim_control_period_s / self.sim_dt
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(f"sim.control_period_s ({self.sim_control_period_s}) must be a whole "
+                             f"number of sim.dt ({self.sim_dt}); hint: 0.01 with dt 0.001")
+        if not 0 <= self.hands_contact_ahead < self.box_size[0] / 2:
+            raise ValueError(f"hands.contact_ahead must be in [0, box.size x / 2 = "
+                             f"{self.box_size[0] / 2}), got {self.hands_contact_ahead}")
+
+
+def _lookup(config: Mapping, section: str, key: str):
+    """``config["section.key"]`` or ``config["section"]["key"]``, else None."""
+    flat = f"{section}.{key}"
+    if flat in config:
+        return config[flat]
+    sub = config.get(section) if isinstance(config, Mapping) else None
+    if isinstance(sub, Mapping) and key in sub:
+        return sub[key]
+    return None

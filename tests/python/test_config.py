@@ -1,0 +1,262 @@
+"""pivotcpp.config: the paper's defaults, --set parsing, one-line errors naming the key, and
+`pivotcpp run` refusing a bad configuration with exit status 2."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pivotcpp.config import (
+    SCHEMA,
+    Config,
+    ConfigError,
+    load_config,
+    parse_override,
+    schema_markdown,
+)
+
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "configuration.md"
+
+
+def one_line_error(fn, *args, **kwargs) -> str:
+    with pytest.raises(ConfigError) as info:
+        fn(*args, **kwargs)
+    message = str(info.value)
+    assert "\n" not in message, message
+    return message
+
+
+def test_defaults_are_the_papers_and_fill_every_key():
+    cfg = load_config()
+    assert set(cfg) == set(SCHEMA)
+    assert cfg["box.size"] == (0.6, 0.4, 0.2)
+    assert cfg["box.mass"] == 1.4
+    assert cfg["gait.step_length"] == 0.085
+    assert cfg["friction.hand"] == 0.8 and cfg["friction.table"] == 0.5
+    assert cfg["hands.min_squeeze_n"] == 30.0 and cfg["hands.ball_radius"] == 0.03
+    assert cfg["mpc.horizon"] == 10 and cfg["mpc.period_s"] == 0.02
+    assert cfg["walk.steps"] == 2 and cfg["walk.policy"] == "graph"
+    assert cfg["walk.distance"] is None
+    assert cfg["sim.dt"] == 0.001 and cfg["sim.control_period_s"] == 0.01
+    assert cfg["graph.delta_ds"] > cfg["graph.delta_qs"]
+    assert cfg["graph.schedule"] == ()
+    # The nested dict is plain JSON and round-trips through Config.
+    nested = cfg.as_dict()
+    assert nested["box"]["size"] == [0.6, 0.4, 0.2]
+    assert nested["walk"]["distance"] is None
+    assert json.loads(json.dumps(nested)) == nested
+    assert cfg.section("mpc")["horizon"] == 10
+
+
+def test_paper_toml_sets_every_key_but_the_optional_ones():
+    from importlib import resources
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib
+
+    text = (resources.files("pivotcpp") / "configs" / "paper.toml").read_text()
+    table = tomllib.loads(text)
+    flat = {f"{s}.{k}" for s, keys in table.items() for k in keys}
+    required = {k for k, spec in SCHEMA.items() if not spec.optional}
+    assert required - flat == set()
+
+
+def test_scenario_overlays():
+    sim = load_config(overlays=["sim"])
+    assert sim["walk.steps"] == 4 and sim["walk.policy"] == "graph"
+    first, then = sim["graph.schedule"]
+    assert first["from_step"] == 0 and then["from_step"] == 1
+    # Step 0 weighs pose changes only (QS), step 1 on time only (DS is faster).
+    assert first["beta_g"] == 0.0 and then["alpha_g"] == 0.0 and then["beta_g"] > 0
+    # J_s prefers the QS loop only while pitch_ds > 2 pitch_ss (configs/paper.toml).
+    assert sim["gait.pitch_ds_deg"] > 2 * sim["gait.pitch_ss_deg"]
+    assert load_config(overlays=["exp1"])["walk.steps"] == 2
+    assert "no packaged config 'nope'" in one_line_error(load_config, overlays=["nope"])
+
+
+def test_config_is_immutable_and_replace_returns_a_new_one():
+    cfg = load_config()
+    with pytest.raises(AttributeError):
+        cfg.x = 1
+    with pytest.raises(TypeError):
+        cfg["box.mass"] = 2.0  # type: ignore[index]
+    heavier = cfg.replace({"box.mass": 2.0})
+    assert heavier["box.mass"] == 2.0 and cfg["box.mass"] == 1.4
+    assert cfg.with_overrides(["walk.policy=qs"])["walk.policy"] == "qs"
+    assert cfg.replace({"box.mass": 1.4}) == cfg
+    assert "box.mass" in one_line_error(cfg.replace, {"box.mass": -2.0})
+    assert "'box.colour'" in one_line_error(cfg.replace, {"box.colour": 1})
+    with pytest.raises(KeyError):
+        cfg["box.colour"]  # a Mapping: unknown keys are KeyErrors, `in` works
+    assert "box.colour" not in cfg and cfg.get("box.colour") is None
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("box.size=[0.5,0.35,0.25]", ("box.size", [0.5, 0.35, 0.25])),
+        ("box.size = [0.5, 0.35, 0.25]", ("box.size", [0.5, 0.35, 0.25])),
+        ('walk.policy="qs"', ("walk.policy", "qs")),
+        ("walk.policy='qs'", ("walk.policy", "qs")),
+        ("walk.policy=qs", ("walk.policy", "qs")),  # the bare-word fallback
+        ("box.mass=2", ("box.mass", 2)),
+        ("mpc.beta=1e-3", ("mpc.beta", 1e-3)),
+        ("mpc.no_slip=false", ("mpc.no_slip", False)),
+        ("graph.schedule=[{from_step = 1, beta_g = 2.0}]",
+         ("graph.schedule", [{"from_step": 1, "beta_g": 2.0}])),
+    ],
+)
+def test_set_values_are_parsed_as_toml(text, expected):
+    assert parse_override(text) == expected
+
+
+def test_set_overrides_apply_in_order_after_the_file(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("[box]\nmass = 3.0\nsize = [0.8, 0.5, 0.3]\n")
+    cfg = load_config(path, ["box.mass=2", "walk.policy=qs", "box.mass=2.5"])
+    assert cfg["box.mass"] == 2.5 and isinstance(cfg["box.mass"], float)
+    assert cfg["box.size"] == (0.8, 0.5, 0.3)
+    assert cfg["walk.policy"] == "qs"
+    assert cfg["friction.hand"] == 0.8  # untouched keys keep the paper's values
+
+
+@pytest.mark.parametrize(
+    "override, fragments",
+    [
+        # unknown key / section
+        ("box.colour=1", ["--set box.colour=1", "unknown key 'box.colour'", "mass, size"]),
+        ("box.mas=1", ["unknown key 'box.mas'", "did you mean 'box.mass'"]),
+        ("boxx.mass=1", ["unknown key 'boxx.mass'", "did you mean 'box'"]),
+        # wrong type
+        ("box.mass=heavy", ["box.mass must be a number > 0 (kg)", '"heavy"']),
+        ("walk.steps=2.0", ["walk.steps must be an integer >= 1"]),
+        ("mpc.no_slip=1", ["mpc.no_slip must be true or false"]),
+        ("box.size=[0.5,0.35]", ["box.size must be a list of 3 numbers, each > 0"]),
+        ("box.size=0.5", ["box.size must be a list of 3 numbers"]),
+        ("walk.policy=fast", ["walk.policy must be one of \"ds\", \"qs\", \"graph\""]),
+        ("box.mass=1979-05-27", ["box.mass must be a number", "1979-05-27"]),
+        # out of range
+        ("box.mass=-1", ["box.mass must be a number > 0", "got -1"]),
+        ("box.size=[0.5,-0.35,0.25]", ["box.size", "each > 0"]),
+        ("mpc.horizon=0", ["mpc.horizon must be an integer >= 1"]),
+        ("mpc.period_s=0", ["mpc.period_s must be a number > 0 (s)"]),
+        ("friction.hand=nan", ["friction.hand"]),
+        ("box.initial_yaw_deg=270", ["box.initial_yaw_deg", "<= 180"]),
+        ("graph.schedule=[{from_step=2},{from_step=1}]", ["graph.schedule[1].from_step"]),
+        ("graph.schedule=[{from_step=0, beta=1}]", ["unknown key 'graph.schedule[0].beta'"]),
+        # malformed --set
+        ("box.size=[0.5,0.35", ["box.size", "is not a TOML value"]),
+        ("box.mass", ["expected dotted.key=value"]),
+        ("box.mass=", ["box.mass: no value"]),
+        # cross-key rules
+        ("gait.step_length=0.45", ["gait.step_length = 0.45 must be < box.size[1] = 0.4"]),
+        ("graph.delta_qs=20", ["graph.delta_ds = 10.0 must be > graph.delta_qs = 20.0"]),
+        ("graph.ds_swing_s=2.0", ["graph.ds_swing_s", "graph.qs_swing_s"]),
+        ("graph.ds_lift_s=2.0", ["graph.ds_lift_s", "graph.qs_lift_s"]),
+        ("hands.contact_ahead=0.35", ["hands.contact_ahead", "box.size[0]/2"]),
+        ("hands.min_squeeze_n=50", ["hands.min_squeeze_n", "mpc.f_max"]),
+        ("hands.ball_radius=0.15", ["hands.ball_radius", "box.size[2]/2"]),
+        ("sim.control_period_s=0.0105", ["sim.control_period_s", "multiple of sim.dt"]),
+        ("box.initial_position=[5.0,0.0]", ["box.initial_position", "table"]),
+    ],
+)
+def test_each_bad_value_gives_one_line_naming_the_key(override, fragments):
+    message = one_line_error(load_config, None, [override])
+    for fragment in fragments:
+        assert fragment in message, message
+
+
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        ("[box]\ncolour = 'red'\n", ["c.toml", "unknown key 'box.colour'"]),
+        ("[boxes]\nmass = 1.0\n", ["c.toml", "unknown section 'boxes'", "did you mean 'box'"]),
+        ("[box]\nmass = 'heavy'\n", ["c.toml", "box.mass must be a number"]),
+        ("[box]\nmass = -1.0\n", ["c.toml", "box.mass must be a number > 0"]),
+        ("[mpc]\nhorizon = = 3\n", ["c.toml", "TOML syntax error", "line 2"]),
+        ("[box\nmass = 1\n", ["c.toml", "TOML syntax error", "line 1"]),
+        ("box = 3\n", ["c.toml", "box must be a table"]),
+        ("[gait]\nstep_length = 0.41\n", ["gait.step_length", "box.size[1]"]),
+    ],
+)
+def test_bad_files_give_one_line_naming_file_and_key(tmp_path, text, fragments):
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    message = one_line_error(load_config, path)
+    for fragment in fragments:
+        assert fragment in message, message
+
+
+def test_missing_file_is_one_line(tmp_path):
+    message = one_line_error(load_config, tmp_path / "none.toml")
+    assert "none.toml" in message and "cannot read" in message
+
+
+def test_config_requires_every_key():
+    values = dict(load_config())
+    del values["box.mass"]
+    assert "box.mass has no value" in one_line_error(Config, values)
+
+
+def test_docs_table_is_the_schema():
+    text = DOCS.read_text()
+    table = re.search(r"<!-- keys:begin -->\n(.*?)\n<!-- keys:end -->", text, re.S)
+    assert table is not None, "docs/configuration.md lost its key table markers"
+    assert table.group(1) == schema_markdown(), (
+        "docs/configuration.md is out of date: paste `python -m pivotcpp.config` between the "
+        "markers")
+    for key in SCHEMA:
+        assert f"`{key}`" in text
+
+
+def test_plant_reads_the_resolved_config():
+    plant_config = pytest.importorskip("pivotcpp.sim.config")
+    cfg = load_config(None, ["box.size=[0.5,0.35,0.25]", "friction.table=0.4"])
+    plant = plant_config.PlantConfig.from_mapping(cfg)
+    assert plant.box_size == (0.5, 0.35, 0.25) and plant.friction_table == 0.4
+    assert plant.sim_dt == cfg["sim.dt"]
+
+
+def pivotcpp(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "pivotcpp.cli", *args], capture_output=True,
+                          text=True, timeout=120, cwd=cwd)
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["run", "exp1", "--set", "box.mass=-1"], "box.mass must be a number > 0"),
+        (["run", "sim", "--set", "box.colour=red"], "unknown key 'box.colour'"),
+        (["run", "walk", "--set", "walk.policy=fast"], "walk.policy must be one of"),
+        (["run", "walk", "--set", "box.size=[1,2"], "is not a TOML value"),
+        (["run", "walk", "--config", "/no/such.toml"], "cannot read"),
+        (["run", "walk", "--seed", "-1"], "--seed"),
+        (["run", "walk", "--plant", "robot"], "invalid choice"),
+        (["run", "dance"], "invalid choice"),
+        (["run"], "SCENARIO"),
+    ],
+)
+def test_run_refuses_a_bad_config_with_one_line_and_exit_2(tmp_path, args, fragment):
+    proc = pivotcpp(*args, "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("pivotcpp") and fragment in lines[0], lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()  # nothing written before the config is good
+
+
+def test_run_reports_a_syntax_error_in_the_config_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[walk]\nsteps = \n")
+    proc = pivotcpp("run", "walk", "--config", str(bad), cwd=tmp_path)
+    assert proc.returncode == 2
+    (line,) = proc.stderr.strip().splitlines()
+    assert "bad.toml: TOML syntax error" in line and "line 2" in line

@@ -1,0 +1,308 @@
+"""result.json (writer and validator), Table 1, plots, video and the scenarios, on plant-free
+records from fake_records.py."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from fake_records import FakeDriver, fake_record
+from pivotcpp.config import load_config
+from pivotcpp.experiments import scenarios
+from pivotcpp.experiments.plots import plot_euler, plot_footprints
+from pivotcpp.experiments.progress import SimTimeBar
+from pivotcpp.experiments.results import (
+    ResultFormatError,
+    RunRecord,
+    read_result,
+    result_document,
+    validate_result,
+    write_result,
+)
+from pivotcpp.experiments.tables import PAPER_TABLE1, table1_markdown, table1_rows
+from pivotcpp.experiments.video import VideoWriter
+
+RUN_KEYS = {"name", "gait_policy", "success", "failure", "duration_s", "steps",
+            "final_position_error_m", "final_yaw_error_deg", "max_tilt_deg",
+            "max_support_slip_m", "mode_switches", "disturbances"}
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_config()
+
+
+@pytest.fixture
+def document(config):
+    return result_document("exp1", "hands", config,
+                           [fake_record("ds", "ds"), fake_record("qs", "qs", step_time_s=2.3)],
+                           table1_rows({"DS": fake_record("ds", "ds"),
+                                        "QS": fake_record("qs", "qs", step_time_s=2.3)}))
+
+
+def test_fake_record_walks_the_papers_step_length():
+    run = fake_record("sim", "graph", ["QS", "DS", "DS", "DS"])
+    assert [s.pivot for s in run.steps] == ["right", "left", "right", "left"]
+    assert all(abs(s.advance_m - 0.085) < 1e-12 for s in run.steps)
+    # Two steps move the box about one step length (DESIGN.md).
+    assert abs(sum(s.box_advance_m for s in run.steps[:2]) - 0.085) < 1e-3
+    assert [(m.from_mode, m.to_mode) for m in run.mode_switches] == [("QS", "DS")]
+
+
+def test_write_result_writes_the_issue_schema(tmp_path, config):
+    runs = [fake_record("ds", "ds"), fake_record("qs", "qs", failure="the pivot slipped 9 mm")]
+    path = write_result(tmp_path / "out", "exp1", "hands", config, runs, [{"mode": "DS"}])
+    assert path == tmp_path / "out" / "result.json"
+    doc = json.loads(path.read_text())
+    assert set(doc) == {"scenario", "plant", "config", "runs", "table"}
+    assert doc["scenario"] == "exp1" and doc["plant"] == "hands"
+    assert doc["config"] == config.as_dict()
+    assert [set(run) for run in doc["runs"]] == [RUN_KEYS, RUN_KEYS]
+    ds, qs = doc["runs"]
+    assert ds["success"] is True and ds["failure"] is None
+    assert qs["success"] is False and qs["failure"] == "the pivot slipped 9 mm"
+    assert set(ds["steps"][0]) == {"mode", "pivot", "t_start", "t_end", "advance_m",
+                                   "box_advance_m"}
+    assert ds["steps"][0]["mode"] == "DS" and ds["steps"][1]["pivot"] == "left"
+    assert read_result(path) == doc
+    series = np.load(tmp_path / "out" / "ds_series.npz")
+    n = series["t"].size
+    assert n > 100 and series["euler_deg"].shape == (n, 3)
+    assert series["hand_force"].shape == (n, 2, 3)
+    assert series["footprint_feet_xy"].shape == (3, 2, 2)
+
+
+def test_mode_switches_and_disturbances_serialise(config):
+    from pivotcpp.experiments.results import Disturbance
+
+    run = fake_record("sim", "graph", ["QS", "DS"])
+    run.disturbances = [Disturbance("bottle", 1.0, 1.02, mass_kg=2.0),
+                        Disturbance("push", 1.5, None, force_n=8.0)]
+    doc = result_document("sim", "hands", config, [run])
+    (out,) = doc["runs"]
+    assert out["mode_switches"] == [{"t": run.steps[1].t_start, "from": "QS", "to": "DS",
+                                     "cause": "weights"}]
+    assert out["disturbances"] == [
+        {"kind": "bottle", "t": 1.0, "detected_t": 1.02, "mass_kg": 2.0},
+        {"kind": "push", "t": 1.5, "detected_t": None, "force_n": 8.0}]
+
+
+def _set(doc, path, value):
+    *parents, leaf = path
+    node = doc
+    for p in parents:
+        node = node[p]
+    if value is KeyError:
+        del node[leaf]
+    else:
+        node[leaf] = value
+
+
+@pytest.mark.parametrize(
+    "path, value, fragment",
+    [
+        (["plant"], KeyError, "result: missing key 'plant'"),
+        (["extra"], 1, "result: unknown key 'extra'"),
+        (["runs"], [], "runs: expected at least one run"),
+        (["runs", 0, "name"], "", "runs[0].name"),
+        (["runs", 1, "name"], "ds", "runs[1].name: \"ds\" is used twice"),
+        (["runs", 0, "gait_policy"], "fast", "runs[0].gait_policy: expected one of"),
+        (["runs", 0, "success"], 1, "runs[0].success: expected true or false"),
+        (["runs", 0, "failure"], "why", "runs[0].failure: must be null"),
+        (["runs", 0, "duration_s"], "2.1", "runs[0].duration_s: expected a finite number"),
+        (["runs", 0, "max_tilt_deg"], -1.0, "runs[0].max_tilt_deg: must be >= 0"),
+        (["runs", 0, "final_yaw_error_deg"], True, "runs[0].final_yaw_error_deg"),
+        (["runs", 0, "steps", 1, "mode"], "XS", "runs[0].steps[1].mode: expected one of"),
+        (["runs", 0, "steps", 1, "mode"], "QS", "a gait_policy \"ds\" run steps in DS only"),
+        (["runs", 1, "steps", 0, "pivot"], "middle", "runs[1].steps[0].pivot"),
+        (["runs", 0, "steps", 0, "t_end"], 0.1, "runs[0].steps[0].t_end"),
+        (["runs", 0, "steps", 0, "advance_m"], None, "runs[0].steps[0].advance_m"),
+        (["runs", 0, "steps", 0, "box_advance_m"], KeyError, "missing key 'box_advance_m'"),
+        (["runs", 0, "mode_switches"], [{"t": 1, "from": "DS", "to": "DS", "cause": "force"}],
+         "runs[0].mode_switches[0]: from and to are both DS"),
+        (["runs", 0, "mode_switches"], [{"t": 1, "from": "DS", "to": "QS", "cause": "luck"}],
+         "runs[0].mode_switches[0].cause"),
+        (["runs", 0, "disturbances"], [{"kind": "bottle", "t": 1.0, "detected_t": None}],
+         "runs[0].disturbances[0]: a bottle needs mass_kg"),
+        (["runs", 0, "disturbances"],
+         [{"kind": "push", "t": 1.0, "detected_t": 0.5, "force_n": 3.0}],
+         "runs[0].disturbances[0].detected_t"),
+        (["config", "box", "mass"], -1.0, "config: box.mass must be a number > 0"),
+        (["config", "box", "colour"], "red", "config: unknown key 'box.colour'"),
+        (["config", "walk"], KeyError, "config: walk.steps has no value"),
+        (["config", "walk", "distance"], KeyError, "config: missing key 'walk.distance'"),
+        (["table"], [{"mode": [1, 2]}], "table[0].mode"),
+    ],
+)
+def test_validator_names_the_offending_path(document, path, value, fragment):
+    validate_result(document)  # the unchanged document is valid
+    bad = copy.deepcopy(document)
+    _set(bad, path, value)
+    if path == ["runs", 0, "failure"]:
+        assert bad["runs"][0]["success"] is True
+    with pytest.raises(ResultFormatError) as info:
+        validate_result(bad)
+    assert fragment in str(info.value), str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_a_failed_run_needs_a_reason(document):
+    document["runs"][0]["success"] = False
+    with pytest.raises(ResultFormatError, match=r"runs\[0\].failure: a failed run needs"):
+        validate_result(document)
+
+
+def test_record_checks_its_time_series_shapes():
+    run = fake_record()
+    fields = {f: getattr(run, f) for f in RunRecord.__dataclass_fields__}
+    fields["euler_deg"] = run.euler_deg[:-1]
+    with pytest.raises(ValueError, match="euler_deg: expected shape"):
+        RunRecord(**fields)
+    fields["euler_deg"], fields["t"] = run.euler_deg, run.t[::-1]
+    with pytest.raises(ValueError, match="strictly increasing"):
+        RunRecord(**fields)
+
+
+def test_table1_has_the_papers_columns_beside_ours():
+    runs = {"DS": fake_record("ds", "ds"), "QS": fake_record("qs", "qs", step_time_s=2.3)}
+    rows = table1_rows(runs)
+    assert [r["mode"] for r in rows] == ["DS", "QS"]
+    assert rows[0]["time_s"] == pytest.approx(2.1) and rows[0]["paper_time_s"] == 2.2
+    assert rows[1]["time_s"] == pytest.approx(5.4) and rows[1]["paper_time_s"] == 5.6
+    assert rows[0]["step_length_m"] == pytest.approx(0.085)
+    assert rows[0]["paper_step_length_m"] == PAPER_TABLE1["DS"][1] == 0.085
+    text = table1_markdown(rows)
+    lines = text.splitlines()
+    header = next(line for line in lines if line.startswith("| Mode"))
+    assert header.index("Time (s), ours") < header.index("Time (s), paper")
+    assert "Step length (m), paper" in header
+    assert "| DS | 2.10 | 2.2 | 0.085 (0.085–0.085) | 0.085 | yes |" in lines
+    assert "| QS | 5.40 | 5.6 | 0.085 (0.085–0.085) | 0.085 | yes |" in lines
+
+
+def _png_is_a_figure(path, min_bytes=15_000):
+    import matplotlib.image
+
+    assert path.is_file() and path.stat().st_size > min_bytes
+    image = matplotlib.image.imread(path)[:, :, :3]
+    assert image.shape[0] > 400 and image.shape[1] > 500
+    return image
+
+
+def test_footprints_png_draws_feet_and_edges(tmp_path):
+    run = fake_record("sim", "graph", ["QS", "DS", "DS", "DS"])
+    image = _png_is_a_figure(plot_footprints(run, tmp_path / "fp.png", box_length=0.6))
+    red = (image[:, :, 0] > 0.7) & (image[:, :, 1] < 0.3) & (image[:, :, 2] < 0.3)
+    blue = (image[:, :, 2] > 0.6) & (image[:, :, 0] < 0.3)
+    assert red.sum() > 500 and blue.sum() > 300
+    # QS edges are drawn thicker than DS ones: a QS-only walk has more red than a DS-only one.
+    plot_footprints(fake_record("qs", "qs"), tmp_path / "qs.png")
+    plot_footprints(fake_record("ds", "ds"), tmp_path / "ds.png")
+    reds = []
+    for name in ("qs.png", "ds.png"):
+        im = _png_is_a_figure(tmp_path / name)
+        reds.append(((im[:, :, 0] > 0.7) & (im[:, :, 1] < 0.3) & (im[:, :, 2] < 0.3)).sum())
+    assert reds[0] > 1.5 * reds[1]
+
+
+def test_euler_png_is_written(tmp_path):
+    image = _png_is_a_figure(plot_euler(fake_record("qs", "qs"), tmp_path / "e.png"))
+    assert image.std() > 0.05
+
+
+def test_progress_bar_follows_simulated_time():
+    bar = SimTimeBar("test", enabled=False)
+    bar(1.0, 4.0)
+    bar(5.0, 4.0)  # past the plan: the total grows
+    assert (bar.t_now, bar.t_total) == (5.0, 5.0)
+    with SimTimeBar("test", enabled=True) as live:
+        for t in np.linspace(0, 2, 50):
+            live(float(t), 2.0)
+        assert live._bar.n == pytest.approx(2.0)
+
+
+def test_video_without_ffmpeg_writes_an_animated_gif(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from pivotcpp.experiments import video
+
+    monkeypatch.setattr(video, "ffmpeg_executable", lambda: None)
+    writer = VideoWriter(tmp_path / "run.mp4", fps=10, width=64, height=48)
+    for i in range(6):
+        frame = np.zeros((48, 64, 3), np.uint8)
+        frame[:, : 10 * (i + 1)] = (255, 0, 0)
+        writer.add_frame(frame)
+    with pytest.raises(ValueError, match="frame 6"):
+        writer.add_frame(np.zeros((10, 10, 3), np.uint8))
+    path = writer.close()
+    assert path == tmp_path / "run.gif" and "GIF" in writer.note
+    with Image.open(path) as gif:
+        assert gif.n_frames == 6 and gif.size == (64, 48)
+
+
+@pytest.mark.parametrize("name", ["sim", "exp1", "walk"])
+def test_scenarios_write_result_tables_and_figures(tmp_path, name):
+    config = load_config(overlays=scenarios.OVERLAYS[name])
+    driver = FakeDriver()
+    result = scenarios.run_scenario(name, config, plant="hands", out_dir=tmp_path,
+                                    progress=False, run_walk=driver)
+    doc = read_result(tmp_path / "result.json")
+    assert doc == result.document and doc["scenario"] == name and result.success
+    for path in result.files:
+        assert path.is_file(), path
+    if name == "sim":
+        (call,) = driver.calls
+        assert call["policy"] == "graph" and call["config"]["walk.steps"] == 4
+        assert doc["table"][0]["paper_modes"] == "QS DS DS DS"
+        assert doc["table"][0]["modes"] == "QS DS DS DS"
+        _png_is_a_figure(tmp_path / "footprints_sim.png")
+        assert "QS DS DS DS" in result.summary
+    elif name == "exp1":
+        assert [(c["name"], c["policy"], c["config"]["walk.policy"], c["config"]["walk.steps"])
+                for c in driver.calls] == [("ds", "ds", "ds", 2), ("qs", "qs", "qs", 2)]
+        assert [r["gait_policy"] for r in doc["runs"]] == ["ds", "qs"]
+        assert json.loads((tmp_path / "table1.json").read_text()) == doc["table"]
+        assert "Time (s), paper" in (tmp_path / "table1.md").read_text()
+        for png in ("euler_ds.png", "euler_qs.png", "footprints_ds.png"):
+            _png_is_a_figure(tmp_path / png)
+    else:
+        assert driver.calls[0]["policy"] == config["walk.policy"]
+        _png_is_a_figure(tmp_path / "euler_walk.png")
+
+
+def test_exp1_writes_one_video_per_run(tmp_path, monkeypatch):
+    from pivotcpp.experiments import video
+
+    monkeypatch.setattr(video, "ffmpeg_executable", lambda: None)
+    config = load_config(overlays=["exp1"], overrides=["video.width=32", "video.height=24"])
+    result = scenarios.run_exp1(config, out_dir=tmp_path, progress=False,
+                                video=tmp_path / "walk.mp4", run_walk=FakeDriver(frames=4))
+    assert (tmp_path / "walk_ds.gif").is_file() and (tmp_path / "walk_qs.gif").is_file()
+    assert len(result.notes) == 2 and all("GIF" in n for n in result.notes)
+
+
+def test_missing_driver_is_a_clear_error(tmp_path, monkeypatch):
+    import importlib.util
+
+    if importlib.util.find_spec("pivotcpp.experiments.driver") is not None:
+        pytest.skip("the driver exists")
+    with pytest.raises(scenarios.DriverMissing, match="driver"):
+        scenarios.run_walk_scenario(load_config(), out_dir=tmp_path / "o", progress=False)
+    assert not (tmp_path / "o").exists()
+
+
+def test_video_with_ffmpeg_writes_an_mp4(tmp_path):
+    from pivotcpp.experiments.video import ffmpeg_executable
+
+    if ffmpeg_executable() is None:
+        pytest.skip("no ffmpeg (the optional imageio-ffmpeg package provides one)")
+    with VideoWriter(tmp_path / "run.mp4", fps=10) as writer:
+        for i in range(8):
+            frame = np.zeros((49, 65, 3), np.uint8)  # odd sizes: padded for yuv420p
+            frame[:, : 8 * (i + 1)] = (0, 200, 0)
+            writer.add_frame(frame)
+    assert writer.path == tmp_path / "run.mp4" and writer.note is None
+    assert (tmp_path / "run.mp4").stat().st_size > 1000
