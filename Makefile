@@ -13,11 +13,12 @@ CPP_BUILD := build/cpp
 SOURCES := $(shell find cpp bindings python cmake -type f -not -path '*/__pycache__/*') \
            CMakeLists.txt pyproject.toml
 
-.PHONY: help demo test setup test-cpp test-python bench-cpp clean
+.PHONY: help demo test setup test-cpp test-python bench bench-cpp clean
 
 help:
 	@echo "make demo   run the main job (writes tables and plots to $(OUT)/)"
 	@echo "make test   run every test (C++ via ctest, Python via pytest, packaging)"
+	@echo "make bench  the QP/MPC benchmark against proxsuite, DAQP, quadprog, OSQP"
 
 build/.apt-ok: tools/apt-packages.txt tools/install-apt.sh
 	@mkdir -p build
@@ -49,6 +50,10 @@ test-python: setup
 test: test-cpp test-python
 
 demo: setup
+	$(VENV)/bin/pivotcpp run sim --out $(OUT)/sim
+	$(VENV)/bin/pivotcpp run exp1 --out $(OUT)/exp1
+
+bench: setup
 	$(VENV)/bin/pivotcpp bench mpc --out $(OUT)/bench
 
 bench-cpp: test-cpp

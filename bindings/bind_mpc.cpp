@@ -84,6 +84,7 @@ void bind_mpc(py::module_& m) {
           "gravity", [](const mpc::Settings& s) { return s.gravity; },
           [](mpc::Settings& s, const DoubleArray& g) { s.gravity = to_vec3(g, "gravity"); })
       .def_readwrite("no_slip", &mpc::Settings::no_slip)
+      .def_readwrite("no_slip_friction_fraction", &mpc::Settings::no_slip_friction_fraction)
       .def_readwrite("max_qp_iterations", &mpc::Settings::max_qp_iterations)
       .def("validate", &mpc::Settings::validate, "Raises ValueError naming an invalid field")
       .def_property_readonly("num_variables", &mpc::Settings::num_variables)

@@ -136,6 +136,8 @@ SCHEMA: dict[str, Key] = {
                           "empty: alpha_g, beta_g, gamma_g throughout"),
     "disturbance.euler_thr_deg": Key("float", "an Euler-angle jump between samples of at least "
                                      "this is a disturbance", "deg", gt=0.0),
+    "disturbance.start_delay_s": Key("float", "detections are ignored for this long after the "
+                                     "walk starts (the hands' first squeeze)", "s", ge=0.0),
     "disturbance.force_thr_n": Key("float", "a hand-force jump between samples of at least "
                                    "this is a disturbance", "N", gt=0.0),
     "mpc.horizon": Key("int", "prediction steps n_p", ge=1, le=200),
@@ -143,6 +145,8 @@ SCHEMA: dict[str, Key] = {
     "mpc.alpha": Key("float", "weight of the state error (the paper's alpha)", gt=0.0),
     "mpc.beta": Key("float", "weight of the hand forces (the paper's beta)", "1/N^2", ge=0.0),
     "mpc.f_max": Key("float", "upper bound of each hand's normal force", "N", gt=0.0),
+    "mpc.no_slip_friction_fraction": Key("float", "share of friction.table the no-slip rows "
+                                         "may use (margin for model error)", gt=0.0, le=1.0),
     "mpc.no_slip": Key("bool", "constrain the pivot's ground reaction to the friction "
                        "pyramid"),
     "walk.steps": Key("int", "steps to walk (ignored when walk.distance is set)", ge=1,

@@ -284,21 +284,10 @@ def test_exp1_writes_one_video_per_run(tmp_path, monkeypatch):
     assert len(result.notes) == 2 and all("GIF" in n for n in result.notes)
 
 
-def test_missing_driver_is_a_clear_error(tmp_path, monkeypatch):
-    import importlib.util
-
-    if importlib.util.find_spec("pivotcpp.experiments.driver") is not None:
-        pytest.skip("the driver exists")
-    with pytest.raises(scenarios.DriverMissing, match="driver"):
-        scenarios.run_walk_scenario(load_config(), out_dir=tmp_path / "o", progress=False)
-    assert not (tmp_path / "o").exists()
-
-
 def test_video_with_ffmpeg_writes_an_mp4(tmp_path):
     from pivotcpp.experiments.video import ffmpeg_executable
 
-    if ffmpeg_executable() is None:
-        pytest.skip("no ffmpeg (the optional imageio-ffmpeg package provides one)")
+    assert ffmpeg_executable() is not None, "imageio-ffmpeg (a test dependency) is missing"
     with VideoWriter(tmp_path / "run.mp4", fps=10) as writer:
         for i in range(8):
             frame = np.zeros((49, 65, 3), np.uint8)  # odd sizes: padded for yuv420p

@@ -110,6 +110,9 @@ void Settings::validate() const {
   }
   if (!finite_positive(mu_hand)) fail("mu_hand", mu_hand, "a finite coefficient > 0", "");
   if (!finite_positive(mu_table)) fail("mu_table", mu_table, "a finite coefficient > 0", "");
+  if (!(no_slip_friction_fraction > 0.0 && no_slip_friction_fraction <= 1.0)) {
+    fail("no_slip_friction_fraction", no_slip_friction_fraction, "a fraction in (0, 1]", "");
+  }
   if (!finite_positive(f_max)) fail("f_max", f_max, "a finite force > 0 in N", "");
   if (!gravity.allFinite()) {
     fail("gravity", gravity.transpose(), "a finite vector in m/s²", "[0, 0, -9.81]");
@@ -181,7 +184,7 @@ Status PivotMpc::update(const Vector6d& x0, const Eigen::Ref<const Eigen::Matrix
   const Vector3d com_lever_body = body_.com_body() - pivot_body;
   const Index rows_per_step = settings_.no_slip ? 2 * kHandRows + kNoSlipRows : 2 * kHandRows;
   const double mu_h = settings_.mu_hand;
-  const double mu_t = settings_.mu_table;
+  const double mu_t = settings_.mu_table * settings_.no_slip_friction_fraction;
 
   for (Index k = 0; k < np_; ++k) {
     // Linearisation point of step k: the measured state for k = 0, else the reference.

@@ -35,7 +35,7 @@ class PlantConfig:
     # hands.* — the two balls and their drive
     hands_ball_radius: float = 0.03
     hands_contact_ahead: float = 0.2  # body x of both contacts (ahead of the CoM)
-    hands_ball_mass: float = 0.8
+    hands_ball_mass: float = 0.2
     hands_ball_inertia: float = 1.0  # kg m², each axis: large on purpose (TRAPS.md)
     hands_kp_tangential: float = 4000.0  # N/m, PD along the face
     hands_kd_tangential: float = 120.0  # N s/m

@@ -28,6 +28,10 @@ struct Settings {
   double f_max = 40.0;       ///< upper bound of each hand's normal force, N
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  ///< gravity vector g (world), m/s²
   bool no_slip = true;       ///< add the pivot's no-slip rows (5 per step)
+  /// Share of μ_table the no-slip rows may use, in (0, 1]. The rest is margin for what the
+  /// model leaves out (the hands' own inertia, the pivot's true normal load when other
+  /// vertices share the support): at 1 the optimum leans on the pivot's friction to its limit.
+  double no_slip_friction_fraction = 1.0;
   int max_qp_iterations = 1000;  ///< active-set changes per QP solve
 
   /// Throws std::invalid_argument naming the field, its value and the allowed range.

@@ -1,0 +1,269 @@
+"""The lockstep driver: steps a plant and the C++ controller tick by tick, and measures the walk
+in the plant (never from the controller's own belief).
+
+``run_walk(config, plant_name, name, policy, progress, video) -> RunRecord`` is what the
+scenarios call (pivotcpp.experiments.scenarios). ``controller_settings(config, policy)`` maps
+the scenario config onto the C++ ControllerSettings; it is the one place where config keys meet
+the controller's fields.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..sim import HandsPlant
+from .results import Footprint, ModeSwitch, RunRecord, Step
+
+graph = _core.graph
+runtime = _core.runtime
+
+RIGHT_FOOT, LEFT_FOOT = 0, 2  # box vertex indices of the hind feet (docs/api-contract.md)
+SETTLE_S = 0.3  # simulated time after the rest pose is reached, before the final measurement
+
+_POLICIES = {"graph": graph.Policy.graph, "ds": graph.Policy.ds_only, "qs": graph.Policy.qs_only}
+PLANTS = ("hands",)
+
+
+def controller_settings(config: Mapping, policy: str | None = None):
+    """ControllerSettings from the resolved scenario config (pivotcpp.config.Config)."""
+    policy = policy or config["walk.policy"]
+    if policy not in _POLICIES:
+        raise ValueError(f"walk.policy must be one of {sorted(_POLICIES)}, got {policy!r}")
+    s = runtime.ControllerSettings()
+    size = np.asarray(config["box.size"], float)
+    s.box_size_m = size
+    s.box_mass_kg = float(config["box.mass"])
+    s.contact_ahead_m = float(config["hands.contact_ahead"])
+    s.ball_radius_m = float(config["hands.ball_radius"])
+    s.min_squeeze_n = float(config["hands.min_squeeze_n"])
+    s.period_s = float(config["sim.control_period_s"])
+
+    m = s.mpc
+    m.horizon = int(config["mpc.horizon"])
+    m.period_s = float(config["mpc.period_s"])
+    m.alpha = float(config["mpc.alpha"])
+    m.beta = float(config["mpc.beta"])
+    m.f_max = float(config["mpc.f_max"])
+    m.no_slip = bool(config["mpc.no_slip"])
+    m.mu_hand = float(config["friction.hand"])
+    m.mu_table = float(config["friction.table"])
+    m.no_slip_friction_fraction = float(config["mpc.no_slip_friction_fraction"])
+
+    g = s.graph
+    g.box_size_m = size
+    g.step_length_m = float(config["gait.step_length"])
+    g.pitch_ds_rad = math.radians(config["gait.pitch_ds_deg"])
+    g.pitch_ss_rad = math.radians(config["gait.pitch_ss_deg"])
+    g.roll_ss_rad = math.radians(config["gait.roll_ss_deg"])
+    g.lift_s = float(config["graph.rest_s"])
+    g.ds_to_rest_s = float(config["graph.rest_s"])
+    g.qs_to_rest_s = float(config["graph.rest_s"])
+    g.ss_to_ds_s = float(config["graph.ds_swing_s"])
+    g.ds_to_ss_s = float(config["graph.ds_lift_s"])
+    g.ss_to_qs_s = float(config["graph.qs_swing_s"])
+    g.qs_to_ss_s = float(config["graph.qs_lift_s"])
+    weights = graph.CostWeights()
+    weights.alpha_g = float(config["graph.alpha_g"])
+    weights.beta_g = float(config["graph.beta_g"])
+    weights.gamma_g = float(config["graph.gamma_g"])
+    g.weights = weights
+    g.delta_ds = float(config["graph.delta_ds"])
+    g.delta_qs = float(config["graph.delta_qs"])
+    g.horizon_edges = int(config["graph.path_edges"])
+    thr = math.radians(config["disturbance.euler_thr_deg"])
+    g.euler_jump_threshold_rad = np.array([thr, thr, thr])
+    g.force_jump_threshold_n = float(config["disturbance.force_thr_n"])
+    g.detection_start_delay_s = float(config["disturbance.start_delay_s"])
+    g.policy = _POLICIES[policy]
+    s.validate()
+    return s
+
+
+def make_plant(plant_name: str, config: Mapping):
+    if plant_name == "hands":
+        return HandsPlant(config)
+    raise ValueError(f"--plant must be one of {', '.join(PLANTS)}, got {plant_name!r}")
+
+
+def _weights(entry: Mapping):
+    w = graph.CostWeights()
+    w.alpha_g, w.beta_g, w.gamma_g = (float(entry[k]) for k in ("alpha_g", "beta_g", "gamma_g"))
+    return w
+
+
+@dataclass
+class _Series:
+    t: list
+    euler: list
+    euler_ref: list
+    position: list
+    force: list
+    vertices: list
+    on_table: list
+    tilt: list
+    contact: list
+
+
+def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
+             video=None) -> RunRecord:
+    """Walks the box once in the plant under the C++ controller and measures the outcome."""
+    settings = controller_settings(config, policy)
+    ctrl = runtime.Controller(settings)
+    schedule = sorted(config["graph.schedule"], key=lambda e: e["from_step"])
+    distance = config["walk.distance"]
+    target = graph.WalkTarget(int(config["walk.steps"]), float(distance or 0.0))
+    timeout = float(config["walk.timeout_s"])
+    with make_plant(plant_name, config) as plant:
+        sensors = plant.reset()
+        t0 = float(sensors["t"])
+        ctrl.start(sensors, target)
+        walker = ctrl.walker
+        series = _Series(*([] for _ in range(9)))
+        applied = -1
+        t_done = None
+        next_frame = 0.0
+        while True:
+            t = float(sensors["t"]) - t0
+            # Weights that change during the walk (graph.schedule, e.g. the paper's simulation).
+            for k, entry in enumerate(schedule):
+                if k > applied and walker.steps_started >= int(entry["from_step"]):
+                    walker.set_cost_weights(_weights(entry))
+                    applied = k
+            command = ctrl.tick(sensors)
+            truth = plant.measure()
+            series.t.append(t)
+            series.euler.append(truth["box_euler"])
+            series.euler_ref.append(command["euler_reference"])
+            series.position.append(truth["box_position"])
+            series.force.append([sensors["hand1_force"], sensors["hand2_force"]])
+            series.vertices.append(truth["box_vertices"])
+            series.on_table.append(truth["vertex_on_table"])
+            series.tilt.append(truth["tilt_deg"])
+            series.contact.append(truth["hand1_in_contact"] and truth["hand2_in_contact"])
+            if video is not None and t >= next_frame:
+                video.add_frame(plant.render(video.width, video.height))
+                next_frame += 1.0 / video.fps
+            if command["done"] and t_done is None:
+                t_done = t
+            if t_done is not None and t - t_done >= SETTLE_S:
+                break
+            if t >= timeout:
+                break
+            if progress is not None:
+                progress(t, max(t, _planned_end(walker) - t0 + SETTLE_S))
+            sensors = plant.step(command)
+        final = plant.measure()
+    return _measure(config, name, policy, walker, series, final, t0, t_done, timeout)
+
+
+def _planned_end(walker) -> float:
+    plan = walker.plan
+    if not plan:
+        return 0.0
+    last = plan[-1]
+    return float(last.t_start + last.duration_s)
+
+
+def _yaw_of(euler) -> float:
+    return float(euler[2])
+
+
+def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -> RunRecord:
+    t = np.asarray(series.t)
+    euler = np.asarray(series.euler)
+    vertices = np.asarray(series.vertices)  # (N, 8, 3)
+    on_table = np.asarray(series.on_table, bool)  # (N, 8)
+    heading0 = walker.initial_yaw_rad
+    direction = np.array([math.cos(heading0), math.sin(heading0)])
+
+    steps, footprints = [], []
+    feet0 = vertices[0, [RIGHT_FOOT, LEFT_FOOT], :2]
+    footprints.append(Footprint(step=None, mode="QS", pivot=None, feet_xy=feet0))
+    max_slip = 0.0
+    support_of = np.full(t.size, -1)
+    for k, rec in enumerate(walker.steps):
+        t_start, t_end = rec.t_start - t0, min(rec.t_end - t0, t[-1])
+        sel = (t >= t_start) & (t <= t_end)
+        if not np.any(sel):
+            continue
+        i0, i1 = np.flatnonzero(sel)[[0, -1]]
+        pivot = "right" if rec.pivot == graph.Foot.right else "left"
+        stand = RIGHT_FOOT if pivot == "right" else LEFT_FOOT
+        swing = LEFT_FOOT if pivot == "right" else RIGHT_FOOT
+        support_of[sel] = stand
+        slip = np.linalg.norm(vertices[i0:i1 + 1, stand, :2] - vertices[i0, stand, :2], axis=1)
+        max_slip = max(max_slip, float(slip.max()))
+        advance = float((vertices[i1, swing, :2] - vertices[i0, swing, :2]) @ direction)
+        com = np.asarray(series.position)
+        box_advance = float((com[i1, :2] - com[i0, :2]) @ direction)
+        mode = graph.to_string(rec.mode)
+        steps.append(Step(mode=mode, pivot=pivot, t_start=float(t_start), t_end=float(t_end),
+                          advance_m=advance, box_advance_m=box_advance))
+        footprints.append(Footprint(step=len(steps) - 1, mode=mode, pivot=pivot,
+                                    feet_xy=vertices[i1, [RIGHT_FOOT, LEFT_FOOT], :2],
+                                    swing_arc_xy=vertices[i0:i1 + 1, swing, :2]))
+
+    # Dragging: a bottom vertex other than the standing foot that slides while on the table
+    # during a step (its horizontal travel while in contact).
+    # A vertex landing at the very end of a swing touches while still moving: the last 15 % of
+    # each step is the landing and does not count.
+    drag = 0.0
+    moved = np.linalg.norm(np.diff(vertices[:, :, :2], axis=0), axis=2)  # (N-1, 8)
+    swinging = np.zeros(t.size, bool)
+    for s in steps:
+        swinging |= (t >= s.t_start) & (t <= s.t_start + 0.85 * (s.t_end - s.t_start))
+    for v in range(4):  # bottom vertices (z bit clear): 0, 1, 2, 3
+        dragging = (on_table[1:, v] & on_table[:-1, v] & swinging[1:]
+                    & (support_of[1:] != v))
+        drag = max(drag, float(np.sum(moved[:, v] * dragging)))
+
+    target_pos = np.asarray(walker.reference_at(walker_end_time(walker, t0, t)).box_position_world)
+    target_yaw = float(walker.reference_at(walker_end_time(walker, t0, t)).euler[2])
+    pos_err = float(np.linalg.norm(np.asarray(final["box_position"])[:2] - target_pos[:2]))
+    yaw_final = float(final["box_euler"][2])
+    yaw_err = abs(math.degrees(math.remainder(yaw_final - target_yaw, 2 * math.pi)))
+    max_tilt = float(np.max(series.tilt)) if series.tilt else 0.0
+    contact_kept = bool(np.all(series.contact))
+
+    tol_pos = float(config["success.position_tol_m"])
+    tol_yaw = float(config["success.yaw_tol_deg"])
+    tol_slip = float(config["success.support_slip_tol_m"])
+    tip = float(config["success.tip_over_deg"])
+    failure = None
+    if t_done is None:
+        failure = f"the walk did not reach its rest pose within walk.timeout_s = {timeout} s"
+    elif max_tilt > tip:
+        failure = f"the box tipped over (tilt {max_tilt:.1f} deg > {tip} deg)"
+    elif not contact_kept:
+        failure = "a hand lost contact with the box"
+    elif max_slip > tol_slip:
+        failure = f"the support foot slipped {1000 * max_slip:.1f} mm (> {1000 * tol_slip:.1f} mm)"
+    elif drag > tol_slip:
+        failure = f"a non-support vertex dragged {1000 * drag:.1f} mm on the table"
+    elif pos_err > tol_pos:
+        failure = f"final position {100 * pos_err:.1f} cm from the target (> {100 * tol_pos} cm)"
+    elif yaw_err > tol_yaw:
+        failure = f"final yaw {yaw_err:.2f} deg from the target (> {tol_yaw} deg)"
+
+    switches = [ModeSwitch(t=float(s.t - t0), from_mode=graph.to_string(s.from_mode),
+                           to_mode=graph.to_string(s.to_mode), cause=graph.to_string(s.cause))
+                for s in walker.mode_switches
+                if s.from_mode != graph.Mode.none and s.to_mode != graph.Mode.none]
+    return RunRecord(
+        name=name, gait_policy=policy, success=failure is None, failure=failure,
+        duration_s=float(t_done if t_done is not None else t[-1]), steps=steps,
+        final_position_error_m=pos_err, final_yaw_error_deg=yaw_err, max_tilt_deg=max_tilt,
+        max_support_slip_m=max_slip, mode_switches=switches, disturbances=[],
+        t=t, euler_deg=np.degrees(euler), euler_ref_deg=np.degrees(np.asarray(series.euler_ref)),
+        box_position=np.asarray(series.position), hand_force=np.asarray(series.force),
+        footprints=footprints)
+
+
+def walker_end_time(walker, t0: float, t: np.ndarray) -> float:
+    """An instant after the walk's end, where the reference holds the rest pose."""
+    return t0 + float(t[-1]) + 1.0

@@ -1,0 +1,89 @@
+"""Closed-loop walks in the PyBullet hands plant (DIRECT mode) under the C++ controller: the
+outcome is what the plant measures (pivotcpp.experiments.driver), not what the controller
+believes."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pivotcpp.config import load_config
+from pivotcpp.experiments.driver import run_walk
+from pivotcpp.experiments.results import validate_result
+
+STEP = 0.085  # the paper's step length (m)
+
+
+def _walk(policy, *overrides):
+    config = load_config(overrides=list(overrides))
+    return run_walk(config, "hands", policy, policy)
+
+
+@pytest.mark.parametrize("policy, mode", [("ds", "DS"), ("qs", "QS")])
+def test_one_step_walks_and_the_plant_says_so(policy, mode):
+    run = _walk(policy, "walk.steps=1")
+    assert run.success, run.failure
+    assert [s.mode for s in run.steps] == [mode]
+    assert run.steps[0].pivot == "right"
+    assert abs(run.steps[0].advance_m - STEP) <= 0.005
+    assert run.final_position_error_m <= 0.01
+    assert run.final_yaw_error_deg <= 2.0
+    assert run.max_support_slip_m <= 0.005
+    assert run.max_tilt_deg < 20.0
+    # The box really moved forward, by contact alone.
+    assert run.box_position[-1, 0] - run.box_position[0, 0] > 0.01
+
+
+def test_two_steps_meet_the_paper_times():
+    ds = _walk("ds")
+    qs = _walk("qs")
+    assert ds.success, ds.failure
+    assert qs.success, qs.failure
+    assert ds.duration_s <= 2.2  # the paper's Table 1
+    assert qs.duration_s <= 5.6
+    for run in (ds, qs):
+        assert [s.pivot for s in run.steps] == ["right", "left"]
+        for step in run.steps:
+            assert abs(step.advance_m - STEP) <= 0.005, step
+
+
+def test_a_walk_is_deterministic():
+    a = _walk("ds", "walk.steps=1")
+    b = _walk("ds", "walk.steps=1")
+    np.testing.assert_array_equal(a.box_position, b.box_position)
+    np.testing.assert_array_equal(a.hand_force, b.hand_force)
+
+
+def test_another_box_and_other_frictions_walk_too():
+    run = _walk("ds", "box.size=[0.5,0.35,0.25]", "box.mass=2.0", "friction.table=0.4",
+                "friction.hand=0.7")
+    assert run.success, run.failure
+    for step in run.steps:
+        assert abs(step.advance_m - STEP) <= 0.005, step
+
+
+def test_the_graph_switches_modes_when_the_weights_change():
+    """The paper's simulation: weights that favour QS for the first step and speed after."""
+    config = load_config(overlays=("sim",))
+    run = run_walk(config, "hands", "sim", "graph")
+    assert run.success, run.failure
+    assert [s.mode for s in run.steps] == ["QS", "DS", "DS", "DS"]
+    assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
+        ("QS", "DS", "weights")]
+
+
+def test_run_exp1_writes_a_valid_result(tmp_path):
+    out = tmp_path / "exp1"
+    proc = subprocess.run([sys.executable, "-m", "pivotcpp.cli", "run", "exp1", "--out",
+                           str(out), "--no-progress"], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((out / "result.json").read_text())
+    validate_result(doc)
+    assert [r["gait_policy"] for r in doc["runs"]] == ["ds", "qs"]
+    assert all(r["success"] for r in doc["runs"])
+    assert "| DS |" in (out / "table1.md").read_text()
+    for png in ("euler_ds.png", "euler_qs.png", "footprints_ds.png"):
+        assert (out / png).stat().st_size > 5000
