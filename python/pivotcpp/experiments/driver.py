@@ -186,7 +186,7 @@ def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -
     footprints.append(Footprint(step=None, mode="QS", pivot=None, feet_xy=feet0))
     max_slip = 0.0
     support_of = np.full(t.size, -1)
-    for k, rec in enumerate(walker.steps):
+    for rec in walker.steps:
         t_start, t_end = rec.t_start - t0, min(rec.t_end - t0, t[-1])
         sel = (t >= t_start) & (t <= t_end)
         if not np.any(sel):

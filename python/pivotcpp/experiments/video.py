@@ -93,6 +93,7 @@ class VideoWriter:
         if self._proc is not None:
             self._proc.stdin.close()
             err = self._proc.stderr.read().decode(errors="replace").strip()
+            self._proc.stderr.close()
             if self._proc.wait() != 0:
                 raise RuntimeError(f"ffmpeg failed writing {self.path}: {err.splitlines()[-1:]}")
             self._proc = None
