@@ -190,7 +190,9 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     Eigen::Vector3d force = last_force_[i] + squeeze * n;
 
     const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
-    impedance_[i].step(tangent * (s.hand_force[i] - force), settings_.period_s);
+    // The impedance law's f is the force ON the hand, -(force on the box): f - f_ref is
+    // (commanded - measured) force on the box. A hand pushed harder than planned yields.
+    impedance_[i].step(tangent * (force - s.hand_force[i]), settings_.period_s);
     const Eigen::Vector3d offset = tangent * impedance_[i].offset();
 
     hand.position = target + offset;

@@ -373,16 +373,25 @@ class DenseQp {
       const int side = warm_side_[k];
       if (i >= m_ || is_active_[i] || is_equality(l[i], u[i])) continue;
       if (side > 0 ? !has_upper(u[i]) : !has_lower(l[i])) continue;
-      Y_.col(q_eq + n_cand) = side * C.row(i).transpose();
-      cand_row_[n_cand] = static_cast<int>(i);
-      cand_side_[n_cand] = side;
+      Index start = 0;
+      while (start < n_ && C(i, start) == 0.0) ++start;
+      // Insertion by the row's first non-zero column (MPC rows touch one step's variables).
+      Index c = n_cand;
+      for (; c > 0 && cand_start_[c - 1] > start; --c) {
+        cand_row_[c] = cand_row_[c - 1];
+        cand_side_[c] = cand_side_[c - 1];
+        cand_start_[c] = cand_start_[c - 1];
+      }
+      cand_row_[c] = static_cast<int>(i);
+      cand_side_[c] = side;
+      cand_start_[c] = static_cast<int>(start);
       ++n_cand;
     }
     if (n_cand == 0) return true;
-    {
-      auto Yc = Y_.middleCols(q_eq, n_cand);
-      lower().solveInPlace(Yc);
+    for (Index c = 0; c < n_cand; ++c) {
+      Y_.col(q_eq + c) = cand_side_[c] * C.row(cand_row_[c]).transpose();
     }
+    solve_staircase(q_eq, n_cand);
     // Gram matrix of the candidates (one product: the zeros above each column's start cost less
     // than skipping them one dot product at a time).
     gram_.topLeftCorner(n_cand, n_cand).template triangularView<Eigen::Lower>() =
@@ -472,6 +481,22 @@ class DenseQp {
     }
     // n independent rows span everything: the new one depends on them whatever delta says.
     return q_ < n_ && delta > settings_.dependency_tol * norm2 && norm2 > 0.0;
+  }
+
+  /// Y_c = L^-1 Y_c for the candidate columns q_eq.. (sorted by cand_start_, each zero above
+  /// its start), by blocks of rows: a block only involves the columns that have started, so a
+  /// staircase of columns costs about half of a full triangular solve.
+  void solve_staircase(Index q_eq, Index n_cand) noexcept {
+    constexpr Index kBlock = 12;  // measured: 8-16 alike at n = 60, all ~25 % under a full solve
+    Index started = 0;
+    for (Index r0 = 0; r0 < n_; r0 += kBlock) {
+      const Index rows = std::min(kBlock, n_ - r0);
+      while (started < n_cand && cand_start_[started] < r0 + rows) ++started;
+      if (started == 0) continue;
+      auto block = Y_.block(r0, q_eq, rows, started);
+      if (r0 > 0) block.noalias() -= L_.block(r0, 0, rows, r0) * Y_.block(0, q_eq, r0, started);
+      L_.block(r0, r0, rows, rows).template triangularView<Eigen::Lower>().solveInPlace(block);
+    }
   }
 
   /// Warm start, the usual case: appends all n_cand candidates (Y_ columns q_eq..) at once with

@@ -1,0 +1,404 @@
+// pivot::runtime::Controller: settings validation messages, start() on a box that is not flat,
+// ticks before start and with NaN sensors, the commands at the start pose (hand targets at the
+// contact points, the grip squeeze added in common mode to the MPC's forces, the balls turning
+// with the box), the walk leaving REST, the impedance's direction of yield, an allocation-free
+// tick and bit-identical commands from identical sensor sequences.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pivot/graph/gait_graph.hpp"
+#include "pivot/graph/walker.hpp"
+#include "pivot/model/rotation.hpp"
+#include "pivot/runtime/controller.hpp"
+
+// --- allocation counter (as in test_mpc.cpp: Eigen's guard is compiled out under NDEBUG) -----
+#if defined(__GLIBC__)
+extern "C" void* __libc_malloc(std::size_t size);
+namespace {
+long g_malloc_calls = 0;
+}
+extern "C" void* malloc(std::size_t size) {
+  ++g_malloc_calls;
+  return __libc_malloc(size);
+}
+#define PIVOT_TEST_COUNTS_MALLOC 1
+#endif
+
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using Eigen::Vector4d;
+using pivot::graph::NodeKind;
+using pivot::graph::WalkTarget;
+using pivot::runtime::Command;
+using pivot::runtime::Controller;
+using pivot::runtime::ControllerSettings;
+using pivot::runtime::Sensors;
+using pivot::runtime::TickStatus;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kSqueeze = 30.0;
+const Vector3d kBoxStart(0.0, 0.0, 0.9);
+
+std::string throw_message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "<no exception>";
+}
+
+// The box at rest on the table with yaw `yaw`, the hands squeezing it with kSqueeze along the
+// inward normals (hand 0 on the −y face pushes +y_body, hand 1 on the +y face pushes −y_body).
+Sensors resting_sensors(const ControllerSettings& s, double t_s, double yaw = 0.0) {
+  Sensors sensors;
+  sensors.t_s = t_s;
+  sensors.box_position = kBoxStart;
+  sensors.box_quaternion = pivot::model::quaternion_from_euler(Vector3d(0.0, 0.0, yaw));
+  const Matrix3d R = pivot::model::rotation_from_euler(Vector3d(0.0, 0.0, yaw));
+  const double half_y = s.box_size_m.y() / 2.0 + s.ball_radius_m;
+  for (int i = 0; i < 2; ++i) {
+    const double side = i == 0 ? -1.0 : 1.0;
+    sensors.hand_position[i] =
+        kBoxStart + R * Vector3d(s.contact_ahead_m, side * half_y, s.contact_height_m);
+    sensors.hand_force[i] = R * Vector3d(0.0, -side * kSqueeze, 0.0);
+  }
+  return sensors;
+}
+
+bool same_bits(const double* a, const double* b, int n) {
+  return std::memcmp(a, b, sizeof(double) * static_cast<std::size_t>(n)) == 0;
+}
+bool same_bits(const Vector3d& a, const Vector3d& b) { return same_bits(a.data(), b.data(), 3); }
+bool same_bits(const Vector4d& a, const Vector4d& b) { return same_bits(a.data(), b.data(), 4); }
+
+bool same_hand_commands(const Command& a, const Command& b) {
+  for (int i = 0; i < 2; ++i) {
+    if (!same_bits(a.hand[i].position, b.hand[i].position) ||
+        !same_bits(a.hand[i].velocity, b.hand[i].velocity) ||
+        !same_bits(a.hand[i].quaternion, b.hand[i].quaternion) ||
+        !same_bits(a.hand[i].force, b.hand[i].force) ||
+        !same_bits(a.hand[i].normal, b.hand[i].normal)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool same_command(const Command& a, const Command& b) {
+  return same_hand_commands(a, b) && a.status == b.status && a.mode == b.mode &&
+         a.node == b.node && a.pivot_vertex == b.pivot_vertex &&
+         a.steps_started == b.steps_started && a.done == b.done &&
+         same_bits(a.euler_reference, b.euler_reference) &&
+         same_bits(a.position_reference, b.position_reference) && a.qp_status == b.qp_status &&
+         a.qp_iterations == b.qp_iterations;
+}
+
+// ---- settings validation ---------------------------------------------------------------------
+TEST(ControllerSettings, DefaultsAreValid) {
+  EXPECT_NO_THROW(ControllerSettings{}.validate());
+  EXPECT_NO_THROW(Controller{ControllerSettings{}});
+}
+
+TEST(ControllerSettings, ErrorsNameTheField) {
+  struct Case {
+    const char* field;
+    std::function<void(ControllerSettings&)> spoil;
+  };
+  const Case cases[] = {
+      {"box_size_m", [](ControllerSettings& s) { s.box_size_m.y() = -0.4; }},
+      {"box_size_m", [](ControllerSettings& s) { s.box_size_m.x() = kNaN; }},
+      {"box_size_m", [](ControllerSettings& s) { s.box_size_m.z() = 0.0; }},
+      {"contact_ahead_m", [](ControllerSettings& s) { s.contact_ahead_m = 0.35; }},  // > 0.3
+      {"contact_ahead_m", [](ControllerSettings& s) { s.contact_ahead_m = -0.3; }},  // on edge
+      {"contact_ahead_m", [](ControllerSettings& s) { s.contact_ahead_m = kNaN; }},
+      {"contact_height_m", [](ControllerSettings& s) { s.contact_height_m = 0.11; }},
+      {"min_squeeze_n", [](ControllerSettings& s) { s.min_squeeze_n = s.mpc.f_max + 1.0; }},
+      {"min_squeeze_n", [](ControllerSettings& s) { s.min_squeeze_n = -1.0; }},
+      {"ball_radius_m", [](ControllerSettings& s) { s.ball_radius_m = 0.0; }},
+      {"box_mass_kg", [](ControllerSettings& s) { s.box_mass_kg = -1.0; }},
+      {"period_s", [](ControllerSettings& s) { s.period_s = 0.0; }},
+      {"graph.box_size_m", [](ControllerSettings& s) { s.graph.box_size_m.x() = 0.5; }},
+      {"graph.box_size_m", [](ControllerSettings& s) { s.box_size_m = {0.5, 0.4, 0.2}; }},
+      {"ImpedanceGains.damping", [](ControllerSettings& s) { s.impedance.damping.x() = 0.0; }},
+  };
+  for (const Case& c : cases) {
+    ControllerSettings s;
+    c.spoil(s);
+    const std::string msg = throw_message([&] { s.validate(); });
+    EXPECT_NE(msg.find(c.field), std::string::npos) << c.field << ": " << msg;
+    const std::string ctor = throw_message([&] { Controller controller(s); });
+    EXPECT_NE(ctor.find(c.field), std::string::npos) << c.field << ": " << ctor;
+  }
+  // The offending value and the bound are in the message.
+  ControllerSettings s;
+  s.min_squeeze_n = 45.0;
+  const std::string msg = throw_message([&] { s.validate(); });
+  EXPECT_NE(msg.find("45"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("40"), std::string::npos) << msg;
+  // min_squeeze == f_max is allowed (the bound is inclusive).
+  s.min_squeeze_n = s.mpc.f_max;
+  EXPECT_NO_THROW(s.validate());
+}
+
+// ---- start / not started / bad sensors ---------------------------------------------------------
+TEST(ControllerStart, ThrowsWhenTheBoxIsNotFlat) {
+  const ControllerSettings s;
+  Controller controller(s);
+  Sensors tilted = resting_sensors(s, 0.0);
+  tilted.box_quaternion = pivot::model::quaternion_from_euler(Vector3d(0.0, 0.1, 0.0));
+  EXPECT_NE(throw_message([&] { controller.start(tilted, WalkTarget{}); }).find("flat"),
+            std::string::npos);
+  tilted.box_quaternion = pivot::model::quaternion_from_euler(Vector3d(-0.08, 0.0, 1.0));
+  EXPECT_NE(throw_message([&] { controller.start(tilted, WalkTarget{}); }).find("flat"),
+            std::string::npos);
+  Sensors nan = resting_sensors(s, 0.0);
+  nan.hand_force[1].z() = kNaN;
+  EXPECT_THROW(controller.start(nan, WalkTarget{}), std::invalid_argument);
+  EXPECT_FALSE(controller.walker().started());
+  // Flat with any yaw is fine.
+  EXPECT_NO_THROW(controller.start(resting_sensors(s, 0.0, 2.5), WalkTarget{}));
+  EXPECT_TRUE(controller.walker().started());
+}
+
+TEST(ControllerTick, BeforeStartIsNotStarted) {
+  const ControllerSettings s;
+  Controller controller(s);
+  Command command;
+  EXPECT_EQ(controller.tick(resting_sensors(s, 0.0), command), TickStatus::kNotStarted);
+  EXPECT_EQ(command.status, TickStatus::kNotStarted);
+  EXPECT_STREQ(pivot::runtime::to_string(TickStatus::kNotStarted), "not_started");
+}
+
+TEST(ControllerTick, NanSensorsRepeatThePreviousCommand) {
+  const ControllerSettings s;
+  Controller controller(s);
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  Command good;
+  for (int k = 0; k < 5; ++k) {
+    ASSERT_EQ(controller.tick(resting_sensors(s, 0.01 * k), good), TickStatus::kOk);
+  }
+  ASSERT_TRUE(good.hand[0].position.allFinite());
+  const std::vector<std::function<void(Sensors&)>> faults = {
+      [](Sensors& x) { x.box_position.x() = kNaN; },
+      [](Sensors& x) { x.box_quaternion.w() = kNaN; },
+      [](Sensors& x) { x.box_quaternion.setZero(); },
+      [](Sensors& x) { x.box_angular_velocity.z() = std::numeric_limits<double>::infinity(); },
+      [](Sensors& x) { x.hand_force[0].y() = kNaN; },
+      [](Sensors& x) { x.hand_position[1].x() = kNaN; },
+      [](Sensors& x) { x.t_s = kNaN; },
+  };
+  for (std::size_t f = 0; f < faults.size(); ++f) {
+    Sensors bad = resting_sensors(s, 0.05 + 0.01 * static_cast<double>(f));
+    faults[f](bad);
+    Command out;
+    EXPECT_EQ(controller.tick(bad, out), TickStatus::kBadSensors) << "fault " << f;
+    EXPECT_EQ(out.status, TickStatus::kBadSensors);
+    EXPECT_TRUE(same_hand_commands(out, good)) << "fault " << f;
+    EXPECT_TRUE(same_bits(out.euler_reference, good.euler_reference));
+    EXPECT_EQ(out.node, good.node);
+  }
+  // And the controller carries on afterwards.
+  Command next;
+  EXPECT_EQ(controller.tick(resting_sensors(s, 0.12), next), TickStatus::kOk);
+}
+
+// ---- the start pose --------------------------------------------------------------------------
+// Checks on one command against the MPC that produced it.
+void expect_command_consistent_with_mpc(const Controller& controller, const Sensors& sensors,
+                                        const Command& c, int k) {
+  const ControllerSettings& s = controller.settings();
+  const Vector3d u[2] = {controller.mpc().hand1_force(), controller.mpc().hand2_force()};
+  const Matrix3d R = pivot::model::rotation_from_quaternion(sensors.box_quaternion);
+  double fn[2], un[2];
+  for (int i = 0; i < 2; ++i) {
+    const auto& h = c.hand[i];
+    EXPECT_TRUE(h.position.allFinite() && h.velocity.allFinite() && h.force.allFinite() &&
+                h.normal.allFinite() && h.quaternion.allFinite())
+        << "tick " << k;
+    // The inward normal of hand i's face, in the world.
+    const Vector3d n_expected = R * Vector3d(0.0, i == 0 ? 1.0 : -1.0, 0.0);
+    EXPECT_LT((h.normal - n_expected).norm(), 1e-12) << "tick " << k << " hand " << i;
+    EXPECT_LT((h.quaternion - sensors.box_quaternion.normalized()).norm(), 1e-12);
+    fn[i] = h.normal.dot(h.force);
+    un[i] = h.normal.dot(u[i]);
+    EXPECT_GE(fn[i], s.min_squeeze_n - 1e-9) << "tick " << k << " hand " << i;
+  }
+  // Common-mode squeeze: the difference of the normal forces is the MPC's …
+  EXPECT_NEAR(fn[0] - fn[1], un[0] - un[1], 1e-9) << "tick " << k;
+  // … the smaller normal force is raised exactly to the grip (if it was below) …
+  EXPECT_NEAR(std::min(fn[0], fn[1]), std::max(s.min_squeeze_n, std::min(un[0], un[1])), 1e-9)
+      << "tick " << k;
+  // … and only the normal components change.
+  for (int i = 0; i < 2; ++i) {
+    const Vector3d added = c.hand[i].force - u[i];
+    EXPECT_LT((added - added.dot(c.hand[i].normal) * c.hand[i].normal).norm(), 1e-9)
+        << "tick " << k << " hand " << i;
+  }
+}
+
+TEST(ControllerTick, RestingBoxGivesGripAndLiftCommands) {
+  const ControllerSettings s;
+  Controller controller(s);
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  const int rest = controller.walker().graph().node_index(NodeKind::kRest);
+  ASSERT_EQ(controller.walker().current_node(), rest);
+  const double lift_s = s.graph.lift_s;  // REST → SS_RIGHT
+  const int ticks = static_cast<int>(std::lround((lift_s + 0.15) / s.period_s));
+
+  double max_reference_tilt = 0.0;
+  int left_rest_at = -1;
+  for (int k = 0; k <= ticks; ++k) {
+    const double t = k * s.period_s;
+    const Sensors sensors = resting_sensors(s, t);
+    Command c;
+    const TickStatus st = controller.tick(sensors, c);
+    ASSERT_EQ(st, TickStatus::kOk) << "tick " << k << ": " << pivot::runtime::to_string(st);
+    EXPECT_EQ(c.status, st);
+    EXPECT_EQ(c.qp_status, pivot::qp::Status::kSolved);
+    expect_command_consistent_with_mpc(controller, sensors, c, k);
+
+    if (k == 0) {
+      // Ball centres at the contact points, a ball radius off the faces.
+      const double y = s.box_size_m.y() / 2.0 + s.ball_radius_m;
+      const Vector3d expected[2] = {kBoxStart + Vector3d(s.contact_ahead_m, -y, 0.0),
+                                    kBoxStart + Vector3d(s.contact_ahead_m, y, 0.0)};
+      for (int i = 0; i < 2; ++i) {
+        EXPECT_LT((c.hand[i].position - expected[i]).norm(), 3e-3)
+            << "hand " << i << " at " << c.hand[i].position.transpose();
+      }
+      EXPECT_LT(c.euler_reference.norm(), 1e-9);
+      EXPECT_LT((c.position_reference - kBoxStart).norm(), 1e-9);
+    }
+    max_reference_tilt = std::max(max_reference_tilt, c.euler_reference.head<2>().norm());
+    if (left_rest_at < 0 && c.node != rest) left_rest_at = k;
+    if (t < lift_s - 1e-9) {
+      EXPECT_EQ(c.node, rest) << "tick " << k;
+      EXPECT_EQ(c.steps_started, 0) << "tick " << k;
+    }
+  }
+  // The lift moved the reference away from flat (SS: pitch 3°, roll 6° at the end of the edge).
+  EXPECT_GT(max_reference_tilt, 0.05);
+  // The graph left REST once the lift ended, and the first step began.
+  ASSERT_GE(left_rest_at, 0);
+  EXPECT_NEAR(left_rest_at * s.period_s, lift_s, s.period_s + 1e-9);
+  EXPECT_EQ(controller.walker().current_node(),
+            controller.walker().graph().node_index(NodeKind::kSsRight));
+  EXPECT_EQ(controller.walker().steps_started(), 1);
+}
+
+TEST(ControllerTick, HandTargetsTurnWithTheBoxYaw) {
+  const ControllerSettings s;
+  const double yaw = 0.7;
+  Controller controller(s);
+  const Sensors sensors = resting_sensors(s, 3.0, yaw);
+  controller.start(sensors, WalkTarget{});
+  Command c;
+  ASSERT_EQ(controller.tick(sensors, c), TickStatus::kOk);
+  expect_command_consistent_with_mpc(controller, sensors, c, 0);
+  EXPECT_NEAR(c.euler_reference.z(), yaw, 1e-9);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_LT((c.hand[i].position - sensors.hand_position[i]).norm(), 3e-3)
+        << "hand " << i << " at " << c.hand[i].position.transpose() << ", contact at "
+        << sensors.hand_position[i].transpose();
+  }
+}
+
+// ---- impedance direction ----------------------------------------------------------------------
+// Sensors::hand_force and HandCommand::force are both "the force the hand applies on the box".
+// If a hand measures more force along the face than commanded, a compliant hand yields: it moves
+// against the excess (the box pushes back on the hand with the opposite of hand_force). Moving
+// along the excess would push harder still, a positive feedback against any contact stiffer
+// than K.
+TEST(ControllerImpedance, HandYieldsAgainstExcessTangentialForce) {
+  const ControllerSettings s;
+  Controller nominal(s), pushed(s);
+  nominal.start(resting_sensors(s, 0.0), WalkTarget{});
+  pushed.start(resting_sensors(s, 0.0), WalkTarget{});
+  const Vector3d excess(0.0, 0.0, 3.0);  // along the −y face (tangent), below the 5 N jump test
+  Command a, b;
+  for (int k = 0; k < 20; ++k) {
+    Sensors sa = resting_sensors(s, 0.01 * k);
+    Sensors sb = sa;
+    sb.hand_force[0] += excess;
+    ASSERT_EQ(nominal.tick(sa, a), TickStatus::kOk);
+    ASSERT_EQ(pushed.tick(sb, b), TickStatus::kOk);
+  }
+  const Vector3d shift = b.hand[0].position - a.hand[0].position;
+  EXPECT_GT(shift.norm(), 1e-4) << "the excess force moved nothing";
+  EXPECT_LT(shift.dot(excess), 0.0) << "hand 0 moved along the excess force: "
+                                    << shift.transpose();
+}
+
+// ---- allocation-free tick ----------------------------------------------------------------------
+TEST(ControllerRealtime, TickAllocatesNothing) {
+  const ControllerSettings s;
+  Controller controller(s);
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  Command c;
+  ASSERT_EQ(controller.tick(resting_sensors(s, 0.0), c), TickStatus::kOk);  // warm up
+  std::vector<Sensors> inputs;
+  for (int k = 1; k <= 50; ++k) inputs.push_back(resting_sensors(s, 0.01 * k));
+  inputs[20].box_position.x() = kNaN;  // the bad-sensor path too
+  TickStatus statuses[50];
+#ifdef PIVOT_TEST_COUNTS_MALLOC
+  const long before = g_malloc_calls;
+#endif
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 50; ++k) statuses[k] = controller.tick(inputs[k], c);
+  Eigen::internal::set_is_malloc_allowed(true);
+#ifdef PIVOT_TEST_COUNTS_MALLOC
+  EXPECT_EQ(g_malloc_calls - before, 0);
+#endif
+  for (int k = 0; k < 50; ++k) {
+    EXPECT_EQ(statuses[k], k == 20 ? TickStatus::kBadSensors : TickStatus::kOk) << "tick " << k;
+  }
+}
+
+// ---- determinism -------------------------------------------------------------------------------
+TEST(ControllerDeterminism, SameSensorsGiveBitIdenticalCommands) {
+  const ControllerSettings s;
+  // A sensor sequence that moves: the box creeping along the reference with some wobble, the
+  // hand forces varying (below the disturbance thresholds between samples).
+  std::vector<Sensors> inputs;
+  for (int k = 0; k <= 80; ++k) {
+    const double t = 0.01 * k;
+    Sensors x = resting_sensors(s, t);
+    const Vector3d euler(0.01 * std::sin(3.0 * t), 0.02 * t, 0.005 * std::cos(2.0 * t));
+    x.box_quaternion = pivot::model::quaternion_from_euler(euler);
+    x.box_angular_velocity = Vector3d(0.03 * std::cos(3.0 * t), 0.02, -0.01 * std::sin(2.0 * t));
+    x.box_position += Vector3d(0.001 * t, 0.0, 0.002 * std::sin(t));
+    x.hand_force[0] += Vector3d(0.5 * std::sin(5.0 * t), 0.0, 2.0 * std::cos(t));
+    x.hand_force[1] += Vector3d(-0.3 * std::cos(4.0 * t), 0.0, 1.5);
+    inputs.push_back(x);
+  }
+  Controller first(s), second(s);
+  first.start(inputs[0], WalkTarget{});
+  second.start(inputs[0], WalkTarget{});
+  int ok = 0;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    Command a, b;
+    const TickStatus sa = first.tick(inputs[k], a);
+    const TickStatus sb = second.tick(inputs[k], b);
+    ok += sa == TickStatus::kOk ? 1 : 0;
+    ASSERT_EQ(sa, sb) << "tick " << k;
+    ASSERT_TRUE(same_command(a, b)) << "tick " << k;
+  }
+  EXPECT_GT(ok, 70);
+  EXPECT_GT(first.walker().steps_started(), 0);
+}
+
+}  // namespace
