@@ -11,6 +11,7 @@ import pytest
 
 from pivotcpp.config import load_config
 from pivotcpp.experiments.driver import run_walk
+from pivotcpp.experiments.plots import plot_graph_path, walked_nodes
 from pivotcpp.experiments.results import validate_result
 
 STEP = 0.085  # the paper's step length (m)
@@ -64,7 +65,7 @@ def test_another_box_and_other_frictions_walk_too():
         assert abs(step.advance_m - STEP) <= 0.005, step
 
 
-def test_the_graph_switches_modes_when_the_weights_change():
+def test_the_graph_switches_modes_when_the_weights_change(tmp_path):
     """The paper's simulation: weights that favour QS for the first step and speed after."""
     config = load_config(overlays=("sim",))
     run = run_walk(config, "hands", "sim", "graph")
@@ -72,6 +73,10 @@ def test_the_graph_switches_modes_when_the_weights_change():
     assert [s.mode for s in run.steps] == ["QS", "DS", "DS", "DS"]
     assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
         ("QS", "DS", "weights")]
+    assert walked_nodes(run) == ["REST", "SS_RIGHT", "QS", "SS_LEFT", "DS", "SS_RIGHT", "DS",
+                                 "SS_LEFT", "DS", "REST"]
+    png = plot_graph_path(run, config, tmp_path / "graph.png")
+    assert png.stat().st_size > 20000
 
 
 def test_run_exp1_writes_a_valid_result(tmp_path):

@@ -88,3 +88,27 @@ def plot_euler(run: RunRecord, path: str | Path, *, title: str | None = None) ->
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def walked_nodes(run: RunRecord) -> list[str]:
+    """The graph nodes a run went through, in order: REST, then per step its standing foot's SS
+    node and the mode it landed in, then REST."""
+    nodes = ["REST"]
+    for step in run.steps:
+        nodes += [f"SS_{step.pivot.upper()}", step.mode]
+    return nodes + ["REST"]
+
+
+def plot_graph_path(run: RunRecord, config, out_png: str | Path) -> Path:
+    """The gait graph (docs/graph.md) with the path this run walked highlighted."""
+    from .._core import graph
+    from ..graph_plot import draw_graph
+    from .driver import controller_settings
+
+    settings = controller_settings(config, run.gait_policy)
+    g = graph.GaitGraph(settings.graph)
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    draw_graph(g, path=walked_nodes(run), out_png=out,
+               title=f"{run.name}: " + " → ".join(walked_nodes(run)))
+    return out

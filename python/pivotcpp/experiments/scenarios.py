@@ -115,7 +115,7 @@ def run_sim(config: Config, *, plant: str = "hands", out_dir: str | Path,
             run_walk: RunWalk | None = None) -> ScenarioResult:
     """The paper's simulation (config: paper.toml + configs/sim.toml): QS for one step, then DS
     for three, chosen by the graph; footprints_sim.png and euler_sim.png."""
-    from .plots import plot_euler, plot_footprints
+    from .plots import plot_euler, plot_footprints, plot_graph_path
 
     s = _Session("sim", config, plant, out_dir, progress, video, run_walk, runs=1)
     run = s.walk(config, "sim", config["walk.policy"])
@@ -123,6 +123,7 @@ def run_sim(config: Config, *, plant: str = "hands", out_dir: str | Path,
                                    box_length=config["box.size"][0],
                                    title="Footprints (paper: QS for one step, then DS for three)"))
     s.files.append(plot_euler(run, s.out_dir / "euler_sim.png"))
+    s.files.append(plot_graph_path(run, config, s.out_dir / "graph_sim.png"))
     rows = summary_rows([run])
     rows[0]["paper_modes"] = " ".join(PAPER_SIM_MODES)
     modes = tuple(step.mode for step in run.steps)
@@ -138,7 +139,7 @@ def run_exp1(config: Config, *, plant: str = "hands", out_dir: str | Path,
     """The paper's Experiment 1: walk.steps (2) steps DS only, then QS only; Table 1 beside the
     paper's (table1.md, table1.json), euler_ds.png / euler_qs.png (the paper's Figs. dsCam,
     qsCam) and footprints_ds.png / footprints_qs.png."""
-    from .plots import plot_euler, plot_footprints
+    from .plots import plot_euler, plot_footprints, plot_graph_path
 
     s = _Session("exp1", config, plant, out_dir, progress, video, run_walk, runs=2)
     runs = {}
@@ -162,13 +163,14 @@ def run_walk_scenario(config: Config, *, plant: str = "hands", out_dir: str | Pa
                       run_walk: RunWalk | None = None) -> ScenarioResult:
     """One walk as the configuration says (walk.policy, walk.steps or walk.distance);
     footprints_walk.png and euler_walk.png."""
-    from .plots import plot_euler, plot_footprints
+    from .plots import plot_euler, plot_footprints, plot_graph_path
 
     s = _Session("walk", config, plant, out_dir, progress, video, run_walk, runs=1)
     run = s.walk(config, "walk", config["walk.policy"])
     s.files.append(plot_footprints(run, s.out_dir / "footprints_walk.png",
                                    box_length=config["box.size"][0]))
     s.files.append(plot_euler(run, s.out_dir / "euler_walk.png"))
+    s.files.append(plot_graph_path(run, config, s.out_dir / "graph_walk.png"))
     rows = summary_rows([run])
     return s.finish([run], rows, summary_markdown(rows))
 
