@@ -139,7 +139,7 @@ def run_exp1(config: Config, *, plant: str = "hands", out_dir: str | Path,
     """The paper's Experiment 1: walk.steps (2) steps DS only, then QS only; Table 1 beside the
     paper's (table1.md, table1.json), euler_ds.png / euler_qs.png (the paper's Figs. dsCam,
     qsCam) and footprints_ds.png / footprints_qs.png."""
-    from .plots import plot_euler, plot_footprints, plot_graph_path
+    from .plots import plot_euler, plot_footprints
 
     s = _Session("exp1", config, plant, out_dir, progress, video, run_walk, runs=2)
     runs = {}
