@@ -16,18 +16,7 @@
 
 #include "pivot/control/impedance.hpp"
 
-// --- allocation counter (as in test_mpc.cpp: Eigen's guard is compiled out under NDEBUG) -----
-#if defined(__GLIBC__)
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-long g_malloc_calls = 0;
-}
-extern "C" void* malloc(std::size_t size) {
-  ++g_malloc_calls;
-  return __libc_malloc(size);
-}
-#define PIVOT_TEST_COUNTS_MALLOC 1
-#endif
+#include "malloc_counter.hpp"
 
 namespace {
 
@@ -289,7 +278,7 @@ TEST(ImpedanceRealtime, StepAllocatesNothing) {
   Vector3d sink = Vector3d::Zero();
   int accepted = 0;
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  const long before = g_malloc_calls;
+  const long before = pivot::test::malloc_calls();
 #endif
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < 200; ++k) {
@@ -300,7 +289,7 @@ TEST(ImpedanceRealtime, StepAllocatesNothing) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  EXPECT_EQ(g_malloc_calls - before, 0);
+  EXPECT_EQ(pivot::test::malloc_calls() - before, 0);
 #endif
   EXPECT_EQ(accepted, 2 * (200 - 12));  // k = 0, 17, …, 187 rejected
   EXPECT_TRUE(sink.allFinite());

@@ -18,18 +18,7 @@
 #include "pivot/model/polyhedron.hpp"
 #include "pivot/model/rotation.hpp"
 
-// --- allocation counter (as in test_mpc.cpp: Eigen's guard is compiled out under NDEBUG) -----
-#if defined(__GLIBC__)
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-long g_malloc_calls = 0;
-}
-extern "C" void* malloc(std::size_t size) {
-  ++g_malloc_calls;
-  return __libc_malloc(size);
-}
-#define PIVOT_TEST_COUNTS_MALLOC 1
-#endif
+#include "malloc_counter.hpp"
 
 namespace {
 
@@ -449,7 +438,7 @@ TEST(GraphRealtime, UpdateAndSamplingAllocateNothing) {
   const Vector3d f(0, 20, 0);
   w.update(0.0, Vector3d::Zero(), f, -f);
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  const long before = g_malloc_calls;
+  const long before = pivot::test::malloc_calls();
 #endif
   Eigen::internal::set_is_malloc_allowed(false);
   int ok = 0;
@@ -466,7 +455,7 @@ TEST(GraphRealtime, UpdateAndSamplingAllocateNothing) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  EXPECT_EQ(g_malloc_calls - before, 0);
+  EXPECT_EQ(pivot::test::malloc_calls() - before, 0);
 #endif
   EXPECT_TRUE(w.done());
   EXPECT_GT(ok, 100);

@@ -17,20 +17,7 @@
 #include "pivot/mpc/closed_loop.hpp"
 #include "pivot/mpc/pivot_mpc.hpp"
 
-// --- allocation counter -------------------------------------------------------------------------
-// Eigen's guard is an eigen_assert (compiled out under NDEBUG), so every malloc of this process is
-// also counted by interposing glibc's malloc (operator new calls it too).
-#if defined(__GLIBC__)
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-long g_malloc_calls = 0;
-}
-extern "C" void* malloc(std::size_t size) {
-  ++g_malloc_calls;
-  return __libc_malloc(size);
-}
-#define PIVOT_TEST_COUNTS_MALLOC 1
-#endif
+#include "malloc_counter.hpp"
 
 namespace {
 
@@ -551,7 +538,7 @@ TEST(MpcRealtime, UpdateAndSolveAllocateNothing) {
   ASSERT_EQ(mpc.update(x0, ref, 0, h1, h2, 0.03), pivot::mpc::Status::kOk);  // warm up
   ASSERT_EQ(mpc.solve(), pivot::qp::Status::kSolved);
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  const long before = g_malloc_calls;
+  const long before = pivot::test::malloc_calls();
 #endif
   Eigen::internal::set_is_malloc_allowed(false);
   pivot::mpc::Status built = pivot::mpc::Status::kBadInput;
@@ -562,7 +549,7 @@ TEST(MpcRealtime, UpdateAndSolveAllocateNothing) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  EXPECT_EQ(g_malloc_calls - before, 0);
+  EXPECT_EQ(pivot::test::malloc_calls() - before, 0);
 #endif
   EXPECT_EQ(built, pivot::mpc::Status::kOk);
   EXPECT_EQ(solved, pivot::qp::Status::kSolved);

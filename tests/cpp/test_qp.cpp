@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-#include "alloc_counter.hpp"
+#include "malloc_counter.hpp"
 #include "pivot/qp/dense_qp.hpp"
 
 namespace {
@@ -372,4 +372,19 @@ TEST(DenseQp, SolveAllocatesNothing) {
   EXPECT_EQ(allocations, 0);
 }
 
+}  // namespace
+
+namespace {
+// The allocation tests above mean something only if the counter sees allocations.
+TEST(MallocCounter, SeesAnAllocation) {
+#if defined(PIVOT_TEST_COUNTS_MALLOC)
+  pivot::test::AllocationCounter counter;
+  Eigen::VectorXd v(1000);
+  v.setOnes();
+  EXPECT_GT(counter.count(), 0);
+  EXPECT_EQ(v.sum(), 1000.0);
+#else
+  GTEST_FAIL() << "this test build cannot count mallocs (not glibc)";
+#endif
+}
 }  // namespace

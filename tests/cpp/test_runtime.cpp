@@ -22,18 +22,7 @@
 #include "pivot/model/rotation.hpp"
 #include "pivot/runtime/controller.hpp"
 
-// --- allocation counter (as in test_mpc.cpp: Eigen's guard is compiled out under NDEBUG) -----
-#if defined(__GLIBC__)
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-long g_malloc_calls = 0;
-}
-extern "C" void* malloc(std::size_t size) {
-  ++g_malloc_calls;
-  return __libc_malloc(size);
-}
-#define PIVOT_TEST_COUNTS_MALLOC 1
-#endif
+#include "malloc_counter.hpp"
 
 namespace {
 
@@ -355,13 +344,13 @@ TEST(ControllerRealtime, TickAllocatesNothing) {
   inputs[20].box_position.x() = kNaN;  // the bad-sensor path too
   TickStatus statuses[50];
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  const long before = g_malloc_calls;
+  const long before = pivot::test::malloc_calls();
 #endif
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < 50; ++k) statuses[k] = controller.tick(inputs[k], c);
   Eigen::internal::set_is_malloc_allowed(true);
 #ifdef PIVOT_TEST_COUNTS_MALLOC
-  EXPECT_EQ(g_malloc_calls - before, 0);
+  EXPECT_EQ(pivot::test::malloc_calls() - before, 0);
 #endif
   for (int k = 0; k < 50; ++k) {
     EXPECT_EQ(statuses[k], k == 20 ? TickStatus::kBadSensors : TickStatus::kOk) << "tick " << k;
