@@ -14,6 +14,8 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Warray-bounds"
 #endif
+#include <sched.h>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
@@ -188,6 +190,13 @@ int main(int argc, char** argv) {
     std::cerr << "pivot_bench_qp: " << e.what() << "\n";
     return 2;
   }
+  // One core for the whole run: a thread that migrates between cores mid-run shows up as a
+  // second mode in the timings (seen here: medians of 30 and 42 us from identical runs).
+  cpu_set_t one_core;
+  CPU_ZERO(&one_core);
+  CPU_SET(sched_getcpu() < 0 ? 0 : sched_getcpu(), &one_core);
+  const bool pinned = sched_setaffinity(0, sizeof(one_core), &one_core) == 0;
+  std::printf("(pinned to one core: %s)\n", pinned ? "yes" : "no");
   try {
     std::vector<Row> rows;
     std::printf("| n_p | n x m | instances | solver | p50 us | p99 us | max us | mean iters | "
