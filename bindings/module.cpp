@@ -12,6 +12,8 @@ void bind_mpc(py::module_& m);
 void bind_control(py::module_& m);
 void bind_graph(py::module_& m);
 void bind_runtime(py::module_& m);
+void bind_kinematics(py::module_& m);
+void bind_realtime(py::module_& m);
 }  // namespace pivot::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -29,4 +31,7 @@ PYBIND11_MODULE(_core, m) {
   pivot::bindings::bind_graph(graph);
   auto runtime = m.def_submodule("runtime", "The controller tick");
   pivot::bindings::bind_runtime(runtime);
+  pivot::bindings::bind_realtime(runtime);
+  auto kinematics = m.def_submodule("kinematics", "URDF -> KDL chains: FK and IK");
+  pivot::bindings::bind_kinematics(kinematics);
 }

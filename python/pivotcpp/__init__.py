@@ -15,8 +15,8 @@ except ImportError as exc:  # pragma: no cover - only when the extension was not
     ) from exc
 
 from . import qp  # noqa: E402
-from ._core import control, graph, model, mpc, runtime  # noqa: E402
+from ._core import control, graph, kinematics, model, mpc, runtime  # noqa: E402
 
 __version__ = _core.version()
 
-__all__ = ["__version__", "control", "graph", "model", "mpc", "qp", "runtime"]
+__all__ = ["__version__", "control", "graph", "kinematics", "model", "mpc", "qp", "runtime"]

@@ -3,6 +3,7 @@
     pivotcpp bench mpc [--ticks N] [--horizons 10 20] [--json FILE] [--out DIR]
     pivotcpp bench qp  [--instances N] [--sizes 30 90] [--json FILE] [--out DIR]
     (both: [--solvers NAME ...] [--no-progress])
+    pivotcpp bench loop [--rates 500 1000] [--seconds S] [--json FILE] [--out DIR]
     pivotcpp run sim|exp1|walk [--config FILE] [--set KEY=VALUE]... [--plant hands] [--out DIR]
                                [--seed N] [--gui] [--video PATH] [--no-progress]
 
@@ -38,6 +39,16 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} must be >= 1")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{value} must be > 0")
     return value
 
 
@@ -78,6 +89,18 @@ def build_parser() -> argparse.ArgumentParser:
                       help="numbers of variables (default 30 90)")
     rand.add_argument("--seed", type=int, default=0)
     _output_options(rand)
+
+    loop = kinds.add_parser(
+        "loop", help="the real-time loop's period jitter and overruns (docs/realtime.md)",
+        description="Runs the C++ real-time loop (an empty tick and the controller tick) at "
+                    "each rate and reports wake-up jitter p50/p99/max and overruns.")
+    loop.add_argument("--rates", type=_positive_int, nargs="+", default=[500, 1000],
+                      metavar="HZ", help="loop rates (default 500 1000)")
+    loop.add_argument("--seconds", type=_positive_float, default=3.0,
+                      help="per rate and tick (default 3)")
+    loop.add_argument("--json", type=Path, metavar="FILE", help="write the results as JSON here")
+    loop.add_argument("--out", type=Path, metavar="DIR",
+                      help="write bench_loop.json and bench_loop.md into this directory")
     _add_run(commands)
     return parser
 
@@ -169,6 +192,11 @@ def _bench(args) -> int:
     from . import bench
 
     _check_outputs(args)
+    if args.kind == "loop":
+        from .bench import loop
+
+        return loop.main(args.json, args.out, seconds=args.seconds,
+                         rates=[float(r) for r in args.rates])
     if args.kind == "mpc":
         if bench.problems.record_closed_loop_available():
             try:
