@@ -169,10 +169,6 @@ def _planned_end(walker) -> float:
     return float(last.t_start + last.duration_s)
 
 
-def _yaw_of(euler) -> float:
-    return float(euler[2])
-
-
 def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -> RunRecord:
     t = np.asarray(series.t)
     euler = np.asarray(series.euler)
@@ -222,8 +218,10 @@ def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -
                     & (support_of[1:] != v))
         drag = max(drag, float(np.sum(moved[:, v] * dragging)))
 
-    target_pos = np.asarray(walker.reference_at(walker_end_time(walker, t0, t)).box_position_world)
-    target_yaw = float(walker.reference_at(walker_end_time(walker, t0, t)).euler[2])
+    # The target is the walk's planned rest pose: the reference after the last edge holds it.
+    rest = walker.reference_at(t0 + float(t[-1]) + 1.0)
+    target_pos = np.asarray(rest.box_position_world)
+    target_yaw = float(rest.euler[2])
     pos_err = float(np.linalg.norm(np.asarray(final["box_position"])[:2] - target_pos[:2]))
     yaw_final = float(final["box_euler"][2])
     yaw_err = abs(math.degrees(math.remainder(yaw_final - target_yaw, 2 * math.pi)))
@@ -262,8 +260,3 @@ def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -
         t=t, euler_deg=np.degrees(euler), euler_ref_deg=np.degrees(np.asarray(series.euler_ref)),
         box_position=np.asarray(series.position), hand_force=np.asarray(series.force),
         footprints=footprints)
-
-
-def walker_end_time(walker, t0: float, t: np.ndarray) -> float:
-    """An instant after the walk's end, where the reference holds the rest pose."""
-    return t0 + float(t[-1]) + 1.0
