@@ -26,8 +26,7 @@ using runtime::LoopStats;
 using runtime::RealtimeLoop;
 using runtime::Sensors;
 
-// The same dict layout as runtime.Controller.tick (bind_runtime.cpp): the plant's sensor dict in,
-// its command dict out.
+// Sensors and commands use the dict layout of runtime.Controller.tick (runtime_dicts.hpp).
 py::dict stats_dict(const LoopStats& s) {
   py::dict d;
   d["ticks"] = s.ticks;

@@ -17,6 +17,7 @@
 #include "pivot/control/impedance.hpp"
 
 #include "malloc_counter.hpp"
+#include "test_helpers.hpp"
 
 namespace {
 
@@ -28,14 +29,7 @@ using pivot::control::ImpedanceGains;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string throw_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "<no exception>";
-}
+using pivot::test::throw_message;
 
 ImpedanceGains gains(const Vector3d& M, const Vector3d& D, const Vector3d& K,
                      double max_offset_m = 1.0) {

@@ -19,6 +19,7 @@
 #include "pivot/model/rotation.hpp"
 
 #include "malloc_counter.hpp"
+#include "test_helpers.hpp"
 
 namespace {
 
@@ -51,14 +52,7 @@ SearchState at(const GaitGraph& g, NodeKind k, Foot next, int steps) {
   return SearchState{g.node_index(k), next, steps};
 }
 
-std::string throw_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "<no exception>";
-}
+using pivot::test::throw_message;
 
 // World heights of the 8 box vertices, box pose from the reference.
 std::vector<double> vertex_heights(const Settings& s, const pivot::graph::ReferenceSample& r) {

@@ -23,6 +23,7 @@
 #include "pivot/runtime/controller.hpp"
 
 #include "malloc_counter.hpp"
+#include "test_helpers.hpp"
 
 namespace {
 
@@ -41,14 +42,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kSqueeze = 30.0;
 const Vector3d kBoxStart(0.0, 0.0, 0.9);
 
-std::string throw_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "<no exception>";
-}
+using pivot::test::throw_message;
 
 // The box at rest on the table with yaw `yaw`, the hands squeezing it with kSqueeze along the
 // inward normals (hand 0 on the −y face pushes +y_body, hand 1 on the +y face pushes −y_body).
