@@ -22,7 +22,7 @@ from .results import Footprint, ModeSwitch, RunRecord, Step
 graph = _core.graph
 runtime = _core.runtime
 
-RIGHT_FOOT, LEFT_FOOT = 0, 2  # box vertex indices of the hind feet (docs/api-contract.md)
+RIGHT_FOOT, LEFT_FOOT = graph.RIGHT_FOOT_VERTEX, graph.LEFT_FOOT_VERTEX  # the hind feet
 SETTLE_S = 0.3  # simulated time after the rest pose is reached, before the final measurement
 
 _POLICIES = {"graph": graph.Policy.graph, "ds": graph.Policy.ds_only, "qs": graph.Policy.qs_only}
