@@ -66,6 +66,8 @@ if(PIVOT_BUILD_PYTHON)
   target_link_libraries(_core PRIVATE pivot::core pivot_warnings pivot_arch)
   if(SKBUILD)
     install(TARGETS _core LIBRARY DESTINATION pivotcpp)
+    # The robot's URDF travels with the package (pivotcpp.sim.sda5f reads it from there).
+    install(FILES urdf/sda5f.urdf DESTINATION pivotcpp/urdf)
   endif()
 endif()
 

@@ -95,7 +95,7 @@ void bind_realtime(py::module_& m) {
           [](ControllerLoop& self, const std::optional<py::dict>& sensors,
              const std::optional<graph::WalkTarget>& target) {
             if (sensors) {
-              self.start(to_sensors(*sensors), target.value_or(graph::WalkTarget{}));
+              self.start(to_sensors(*sensors, self.controller()), target.value_or(graph::WalkTarget{}));
             } else {
               if (target) throw py::value_error("start: a target needs the initial sensors");
               self.start();
@@ -109,7 +109,7 @@ void bind_realtime(py::module_& m) {
       .def(
           "write_sensors",
           [](ControllerLoop& self, const py::dict& sensors) {
-            self.write_sensors(to_sensors(sensors));
+            self.write_sensors(to_sensors(sensors, self.controller()));
           },
           py::arg("sensors"))
       .def(

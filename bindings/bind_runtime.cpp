@@ -20,10 +20,54 @@ using runtime::Command;
 using runtime::Controller;
 using runtime::ControllerSettings;
 using runtime::Sensors;
+using runtime::ArmSettings;
+
+py::dict timings_dict(const runtime::TickTimings& t) {
+  py::dict d;
+  d["graph_s"] = t.graph_s;
+  d["mpc_s"] = t.mpc_s;
+  d["impedance_s"] = t.impedance_s;
+  d["ik_s"] = t.ik_s;
+  d["total_s"] = t.total_s;
+  return d;
+}
 
 }  // namespace
 
 void bind_runtime(py::module_& m) {
+  py::class_<ArmSettings>(m, "ArmSettings",
+                          "The arm layer: hand commands -> joint velocities by velocity IK")
+      .def(py::init<>())
+      .def_readwrite("enabled", &ArmSettings::enabled)
+      .def_readwrite("urdf_path", &ArmSettings::urdf_path)
+      .def_readwrite("base_link", &ArmSettings::base_link)
+      .def_property(
+          "tip_link",
+          [](const ArmSettings& s) { return py::make_tuple(s.tip_link[0], s.tip_link[1]); },
+          [](ArmSettings& s, const std::pair<std::string, std::string>& tips) {
+            s.tip_link[0] = tips.first;
+            s.tip_link[1] = tips.second;
+          },
+          "(hand 1's tip link, hand 2's tip link)")
+      .def_readwrite("min_joints", &ArmSettings::min_joints)
+      .def_property(
+          "base_position_world", [](const ArmSettings& s) { return s.base_position_world; },
+          [](ArmSettings& s, const DoubleArray& v) {
+            s.base_position_world = to_vec3(v, "base_position_world");
+          })
+      .def_property(
+          "base_quaternion_world", [](const ArmSettings& s) { return s.base_quaternion_world; },
+          [](ArmSettings& s, const DoubleArray& v) {
+            s.base_quaternion_world = to_vec4(v, "base_quaternion_world");
+          },
+          "(x, y, z, w)")
+      .def_readwrite("position_gain", &ArmSettings::position_gain)
+      .def_readwrite("normal_damping", &ArmSettings::normal_damping)
+      .def_readwrite("orientation_gain", &ArmSettings::orientation_gain)
+      .def_readwrite("velocity_limit_fraction", &ArmSettings::velocity_limit_fraction)
+      .def_readwrite("ik", &ArmSettings::ik)
+      .def("validate", &ArmSettings::validate);
+
   py::class_<ControllerSettings>(m, "ControllerSettings", "Everything the controller needs")
       .def(py::init<>())
       .def_property(
@@ -38,6 +82,7 @@ void bind_runtime(py::module_& m) {
       .def_readwrite("graph", &ControllerSettings::graph)
       .def_readwrite("impedance", &ControllerSettings::impedance)
       .def_readwrite("period_s", &ControllerSettings::period_s)
+      .def_readwrite("arms", &ControllerSettings::arms)
       .def("validate", &ControllerSettings::validate);
 
   py::class_<Controller>(m, "Controller",
@@ -46,13 +91,13 @@ void bind_runtime(py::module_& m) {
       .def(
           "start",
           [](Controller& self, const py::dict& sensors, const graph::WalkTarget& target) {
-            self.start(to_sensors(sensors), target);
+            self.start(to_sensors(sensors, self), target);
           },
           py::arg("sensors"), py::arg("target"))
       .def(
           "tick",
           [](Controller& self, const py::dict& sensors) {
-            const Sensors s = to_sensors(sensors);
+            const Sensors s = to_sensors(sensors, self);
             Command c;
             {
               py::gil_scoped_release release;
@@ -68,6 +113,10 @@ void bind_runtime(py::module_& m) {
       .def_property_readonly(
           "mpc", [](const Controller& self) -> const mpc::PivotMpc& { return self.mpc(); },
           py::return_value_policy::reference_internal)
+      .def_property_readonly("has_arms", &Controller::has_arms)
+      .def_property_readonly(
+          "last_timings", [](const Controller& self) { return timings_dict(self.last_timings()); },
+          "Wall time of the last tick's parts, seconds: graph, mpc, impedance, ik, total")
       .def_property_readonly("state", [](const Controller& self) { return mpc::Vector6d(self.state()); })
       .def(
           "contact_point_body",

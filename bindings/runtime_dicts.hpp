@@ -19,6 +19,23 @@ inline Eigen::Vector3d vec3(const py::dict& d, const std::string& key) {
   return to_vec3(DoubleArray::ensure(d[key.c_str()]), key.c_str());
 }
 
+/// `arm<i>_joint_position` (hand i's arm), when the controller drives arms: exactly the arm's
+/// joint count, finite (ValueError naming the key otherwise).
+inline void read_joints(const py::dict& d, const runtime::Controller& controller,
+                        runtime::Sensors& s) {
+  for (int i = 0; i < 2; ++i) {
+    const std::string key = "arm" + std::to_string(i + 1) + "_joint_position";
+    const py::ssize_t n = controller.arm(i).num_joints();
+    if (!d.contains(key.c_str())) {
+      throw py::value_error("sensors: missing key '" + key + "' (" + std::to_string(n) +
+                            " joint positions, rad): this controller drives arms");
+    }
+    const Eigen::VectorXd q = to_vector(DoubleArray::ensure(d[key.c_str()]), key.c_str(), n);
+    if (!q.allFinite()) throw py::value_error("sensors: '" + key + "' contains NaN or Inf");
+    s.joint_position[i] = q;
+  }
+}
+
 inline runtime::Sensors to_sensors(const py::dict& d) {
   runtime::Sensors s;
   if (!d.contains("t")) throw py::value_error("sensors: missing key 't' (time, s)");
@@ -36,6 +53,12 @@ inline runtime::Sensors to_sensors(const py::dict& d) {
     const std::string contact = h + "in_contact";
     s.hand_in_contact[i] = d.contains(contact.c_str()) ? d[contact.c_str()].cast<bool>() : true;
   }
+  return s;
+}
+
+inline runtime::Sensors to_sensors(const py::dict& d, const runtime::Controller& controller) {
+  runtime::Sensors s = to_sensors(d);
+  if (controller.has_arms()) read_joints(d, controller, s);
   return s;
 }
 
@@ -59,6 +82,11 @@ inline py::dict to_dict(const runtime::Command& c) {
   d["position_reference"] = c.position_reference;
   d["qp_status"] = std::string(qp::to_string(c.qp_status));
   d["qp_iterations"] = c.qp_iterations;
+  for (int i = 0; i < 2; ++i) {
+    if (c.joint_velocity[i].size() == 0) continue;
+    d[("arm" + std::to_string(i + 1) + "_joint_velocity").c_str()] =
+        Eigen::VectorXd(c.joint_velocity[i]);
+  }
   return d;
 }
 

@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 RUN_SCENARIOS = ("sim", "exp1", "walk")
-RUN_PLANTS = ("hands",)
+RUN_PLANTS = ("hands", "sda5f")
 
 
 def _non_negative_int(text: str) -> int:
@@ -149,7 +149,7 @@ def _add_run(commands) -> None:
 
 def _run(args) -> int:
     from .config import ConfigError, load_config
-    from .experiments.scenarios import OVERLAYS, DriverMissing, run_scenario
+    from .experiments.scenarios import OVERLAYS, PLANT_OVERLAYS, DriverMissing, run_scenario
 
     overrides = list(args.overrides)
     if args.seed is not None:
@@ -157,7 +157,8 @@ def _run(args) -> int:
     if args.gui:
         overrides.append("sim.gui=true")
     try:
-        config = load_config(args.config, overrides, overlays=OVERLAYS[args.scenario])
+        config = load_config(args.config, overrides,
+                             overlays=OVERLAYS[args.scenario] + PLANT_OVERLAYS[args.plant])
     except ConfigError as exc:
         raise UsageError(str(exc)) from None
     out = args.out if args.out is not None else Path("out") / args.scenario

@@ -165,6 +165,36 @@ SCHEMA: dict[str, Key] = {
                                      "+- this", "m", gt=0.0),
     "success.tip_over_deg": Key("float", "a tilt (roll or pitch) beyond this is a tip-over",
                                 "deg", gt=0.0, le=90.0),
+    "impedance.mass": Key("float", "M of the hands' impedance along the face (each axis); 0: "
+                          "first order", "kg", ge=0.0),
+    "impedance.damping": Key("float", "D of the hands' impedance along the face", "N s/m",
+                             gt=0.0),
+    "impedance.stiffness": Key("float", "K of the hands' impedance along the face", "N/m",
+                               ge=0.0),
+    "impedance.max_offset_m": Key("float", "largest compliance offset of a hand", "m", gt=0.0),
+    "arms.position_gain": Key("float", "sda5f: hand position feedback along the face", "1/s",
+                              gt=0.0),
+    "arms.normal_damping": Key("float", "sda5f: admittance D along the normal (force loop; "
+                               "stable while sda5f.contact_stiffness * period / D < 1)",
+                               "N s/m", gt=0.0),
+    "arms.orientation_gain": Key("float", "sda5f: hand orientation feedback (the ball turns "
+                                 "with the box)", "1/s", gt=0.0),
+    "arms.velocity_limit_fraction": Key("float", "sda5f: share of the URDF's joint velocity "
+                                        "limits the arm layer may command", gt=0.0, le=1.0),
+    "sda5f.urdf": Key("str", "robot URDF; empty: the packaged urdf/sda5f.urdf"),
+    "sda5f.base_position": Key("vec3", "world position of the robot's base_link", "m"),
+    "sda5f.base_yaw_deg": Key("float", "yaw of the robot (180: facing -x, the box walks "
+                              "towards it)", "deg", ge=-180.0, le=180.0),
+    "sda5f.approach_yaw_deg": Key("float", "grasp: approach turned about the box's z towards "
+                                  "its +x", "deg", ge=-90.0, le=90.0),
+    "sda5f.approach_pitch_deg": Key("float", "grasp: approach tilted to come from above", "deg",
+                                    ge=-90.0, le=90.0),
+    "sda5f.approach_roll_deg": Key("float", "grasp: flange turned about the approach", "deg",
+                                   ge=-360.0, le=360.0),
+    "sda5f.contact_stiffness": Key("float", "ball contact stiffness (a rubber ball)", "N/m",
+                                   gt=0.0),
+    "sda5f.contact_damping": Key("float", "ball contact damping", "N s/m", gt=0.0),
+    "sda5f.effort_scale": Key("float", "motor force limits = URDF effort x this", gt=0.0),
     "sim.dt": Key("float", "physics step", "s", gt=0.0, le=0.01),
     "sim.control_period_s": Key("float", "controller tick period (a multiple of sim.dt)", "s",
                                 gt=0.0),

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,15 @@ constexpr double kTwoPi = 6.283185307179586;
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("pivot::runtime::ControllerSettings: " + what);
+}
+
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point a, Clock::time_point b) noexcept {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+void require_arm(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("pivot::runtime::ArmSettings: " + what);
 }
 
 /// The yaw equal to `yaw` modulo 2π that is nearest to `near` (the reference does not wrap).
@@ -37,6 +47,32 @@ const char* to_string(TickStatus status) noexcept {
       return "not_started";
   }
   return "unknown";
+}
+
+void ArmSettings::validate() const {
+  if (!enabled) return;
+  require_arm(!urdf_path.empty(), "urdf_path is empty; set it to the robot's URDF file");
+  require_arm(!base_link.empty() && !tip_link[0].empty() && !tip_link[1].empty(),
+              "base_link and both tip_link names must be set");
+  require_arm(tip_link[0] != tip_link[1], "the two hands need two different tip links, got '" +
+                                              tip_link[0] + "' twice");
+  require_arm(min_joints >= 1 && min_joints <= kMaxArmJoints,
+              "min_joints must be in [1, " + std::to_string(kMaxArmJoints) + "], got " +
+                  std::to_string(min_joints));
+  require_arm(base_position_world.allFinite(), "base_position_world must be finite");
+  require_arm(base_quaternion_world.allFinite() && base_quaternion_world.norm() > 1e-9,
+              "base_quaternion_world must be a finite, non-zero (x, y, z, w) quaternion");
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  require_arm(positive(position_gain),
+              "position_gain must be > 0 (1/s), got " + std::to_string(position_gain));
+  require_arm(positive(normal_damping),
+              "normal_damping must be > 0 (N s/m), got " + std::to_string(normal_damping));
+  require_arm(positive(orientation_gain),
+              "orientation_gain must be > 0 (1/s), got " + std::to_string(orientation_gain));
+  require_arm(positive(velocity_limit_fraction) && velocity_limit_fraction <= 1.0,
+              "velocity_limit_fraction must be in (0, 1], got " +
+                  std::to_string(velocity_limit_fraction));
+  ik.validate();
 }
 
 void ControllerSettings::validate() const {
@@ -63,6 +99,7 @@ void ControllerSettings::validate() const {
   mpc.validate();
   graph.validate();
   impedance.validate();
+  arms.validate();
 }
 
 static const ControllerSettings& validated(const ControllerSettings& s) {
@@ -84,6 +121,25 @@ Controller::Controller(const ControllerSettings& settings)
   contact_[1].point_body = {settings.contact_ahead_m, half_y, settings.contact_height_m};
   contact_[1].inward_normal_body = -Eigen::Vector3d::UnitY();
   x_ref_.setZero();
+  const ArmSettings& a = settings.arms;
+  if (a.enabled) {
+    const kinematics::UrdfModel model = kinematics::load_urdf_file(a.urdf_path);
+    for (int i = 0; i < 2; ++i) {
+      arm_[i] = std::make_unique<kinematics::ArmKinematics>(model, a.base_link, a.tip_link[i],
+                                                            a.min_joints, a.ik);
+      const int n = arm_[i]->num_joints();
+      if (n > kMaxArmJoints) {
+        throw std::invalid_argument("pivot::runtime::ArmSettings: the chain " + a.base_link +
+                                    " -> " + a.tip_link[i] + " has " + std::to_string(n) +
+                                    " joints, at most " + std::to_string(kMaxArmJoints) +
+                                    " are supported");
+      }
+      q_[i] = Eigen::VectorXd::Zero(n);
+      qdot_[i] = Eigen::VectorXd::Zero(n);
+    }
+    base_position_ = a.base_position_world;
+    base_rotation_ = model::rotation_from_quaternion(a.base_quaternion_world.normalized());
+  }
 }
 
 void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) {
@@ -95,6 +151,23 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
     throw std::invalid_argument(
         "pivot::runtime::Controller::start: the box must rest flat (|roll|, |pitch| < 0.05 rad), "
         "got roll " + std::to_string(euler.x()) + ", pitch " + std::to_string(euler.y()));
+  }
+  if (has_arms()) {
+    const Eigen::Matrix3d R_box = model::rotation_from_quaternion(sensors.box_quaternion);
+    for (int i = 0; i < 2; ++i) {
+      const int n = arm_[i]->num_joints();
+      if (sensors.joint_position[i].size() != n || !sensors.joint_position[i].allFinite()) {
+        throw std::invalid_argument(
+            "pivot::runtime::Controller::start: sensors.joint_position[" + std::to_string(i) +
+            "] must hold " + std::to_string(n) + " finite joint positions of " +
+            arm_[i]->tip_link() + "'s arm, got " +
+            std::to_string(sensors.joint_position[i].size()));
+      }
+      Eigen::Isometry3d T;
+      q_[i] = sensors.joint_position[i];
+      arm_[i]->fk(q_[i], T);
+      grasp_[i] = R_box.transpose() * base_rotation_ * T.linear();
+    }
   }
   walker_.start(sensors.t_s, sensors.box_position, euler.z(), target);
   for (auto& imp : impedance_) imp.reset();
@@ -114,11 +187,16 @@ bool Controller::sensors_finite(const Sensors& s) const noexcept {
   for (int i = 0; i < 2; ++i) {
     ok = ok && s.hand_position[i].allFinite() && s.hand_velocity[i].allFinite() &&
          s.hand_force[i].allFinite();
+    if (has_arms()) {
+      ok = ok && s.joint_position[i].size() == arm_[i]->num_joints() &&
+           s.joint_position[i].allFinite();
+    }
   }
   return ok;
 }
 
 TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
+  const Clock::time_point t0 = Clock::now();
   if (!started_) {
     command = last_command_;
     command.status = TickStatus::kNotStarted;
@@ -140,6 +218,7 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
   const graph::ReferenceSample ref = walker_.reference_at(s.t_s);
   walker_.sample_reference(s.t_s, settings_.mpc.period_s, x_ref_);
+  const Clock::time_point t_graph = Clock::now();
 
   // MPC.
   x0_.head<3>() = euler;
@@ -153,6 +232,7 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     last_force_[0] = mpc_.hand1_force();
     last_force_[1] = mpc_.hand2_force();
   }
+  const Clock::time_point t_mpc = Clock::now();
 
   // Hand commands: the ball centres at the reference pose, compliant (impedance) along the face
   // under the force error; the MPC's forces with at least the grip squeeze along the normal;
@@ -203,6 +283,15 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     hand.normal = n;
   }
 
+  const Clock::time_point t_impedance = Clock::now();
+  if (has_arms()) arm_commands(s, command);
+  const Clock::time_point t_end = Clock::now();
+  timings_.graph_s = seconds(t0, t_graph);
+  timings_.mpc_s = seconds(t_graph, t_mpc);
+  timings_.impedance_s = seconds(t_mpc, t_impedance);
+  timings_.ik_s = seconds(t_impedance, t_end);
+  timings_.total_s = seconds(t0, t_end);
+
   command.mode = walker_.mode();
   command.node = walker_.current_node();
   command.pivot_vertex = walker_.pivot_vertex();
@@ -216,6 +305,43 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
                                 : (solved ? TickStatus::kOk : TickStatus::kQpNotSolved);
   last_command_ = command;
   return command.status;
+}
+
+void Controller::arm_commands(const Sensors& s, Command& command) noexcept {
+  const ArmSettings& a = settings_.arms;
+  for (int i = 0; i < 2; ++i) {
+    const HandCommand& hand = command.hand[i];
+    kinematics::ArmKinematics& arm = *arm_[i];
+    q_[i] = s.joint_position[i];
+    Eigen::Isometry3d T;
+    arm.fk(q_[i], T);
+    const Eigen::Vector3d p = base_position_ + base_rotation_ * T.translation();
+    const Eigen::Matrix3d R_hand = base_rotation_ * T.linear();
+
+    const Eigen::Vector3d& n = hand.normal;
+    const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
+    const double force_error = (hand.force - s.hand_force[i]).dot(n);
+    const Eigen::Vector3d v = hand.velocity + a.position_gain * (tangent * (hand.position - p)) +
+                              (force_error / a.normal_damping) * n;
+    const Eigen::Matrix3d R_target =
+        model::rotation_from_quaternion(hand.quaternion) * grasp_[i];
+    const Eigen::AngleAxisd error(R_target * R_hand.transpose());
+    const Eigen::Vector3d w = s.box_angular_velocity + a.orientation_gain * error.angle() *
+                                                            error.axis();
+    kinematics::Vector6d twist;
+    twist.head<3>() = base_rotation_.transpose() * v;
+    twist.tail<3>() = base_rotation_.transpose() * w;
+    if (!arm.velocity_ik(q_[i], twist, qdot_[i])) qdot_[i].setZero();
+    // One scale for the whole arm keeps the hand's direction of motion.
+    double scale = 1.0;
+    for (int j = 0; j < qdot_[i].size(); ++j) {
+      const double limit = a.velocity_limit_fraction * arm.velocity_limits()(j);
+      if (limit > 0.0 && std::isfinite(limit)) {
+        scale = std::max(scale, std::abs(qdot_[i](j)) / limit);
+      }
+    }
+    command.joint_velocity[i] = qdot_[i] / scale;
+  }
 }
 
 }  // namespace pivot::runtime

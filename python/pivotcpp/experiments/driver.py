@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import _core
 from ..sim import HandsPlant
+from ..sim.sda5f import Sda5fPlant
 from .results import Footprint, ModeSwitch, RunRecord, Step
 
 graph = _core.graph
@@ -26,11 +27,14 @@ RIGHT_FOOT, LEFT_FOOT = graph.RIGHT_FOOT_VERTEX, graph.LEFT_FOOT_VERTEX  # the h
 SETTLE_S = 0.3  # simulated time after the rest pose is reached, before the final measurement
 
 _POLICIES = {"graph": graph.Policy.graph, "ds": graph.Policy.ds_only, "qs": graph.Policy.qs_only}
-PLANTS = ("hands",)
+PLANTS = ("hands", "sda5f")
 
 
-def controller_settings(config: Mapping, policy: str | None = None):
-    """ControllerSettings from the resolved scenario config (pivotcpp.config.Config)."""
+def controller_settings(config: Mapping, policy: str | None = None, arms=None):
+    """ControllerSettings from the resolved scenario config (pivotcpp.config.Config).
+
+    arms: the plant's ``runtime.ArmSettings`` (``Sda5fPlant.arm_settings()``) for a plant with
+    arms; its gains are set here from ``arms.*``. None: the controller commands hands only."""
     policy = policy or config["walk.policy"]
     if policy not in _POLICIES:
         raise ValueError(f"walk.policy must be one of {sorted(_POLICIES)}, got {policy!r}")
@@ -42,6 +46,19 @@ def controller_settings(config: Mapping, policy: str | None = None):
     s.ball_radius_m = float(config["hands.ball_radius"])
     s.min_squeeze_n = float(config["hands.min_squeeze_n"])
     s.period_s = float(config["sim.control_period_s"])
+    imp = s.impedance
+    imp.mass = np.full(3, float(config["impedance.mass"]))
+    imp.damping = np.full(3, float(config["impedance.damping"]))
+    imp.stiffness = np.full(3, float(config["impedance.stiffness"]))
+    imp.max_offset_m = float(config["impedance.max_offset_m"])
+    s.impedance = imp
+    if arms is not None:
+        arms.enabled = True
+        arms.position_gain = float(config["arms.position_gain"])
+        arms.normal_damping = float(config["arms.normal_damping"])
+        arms.orientation_gain = float(config["arms.orientation_gain"])
+        arms.velocity_limit_fraction = float(config["arms.velocity_limit_fraction"])
+        s.arms = arms
 
     m = s.mpc
     m.horizon = int(config["mpc.horizon"])
@@ -87,6 +104,8 @@ def controller_settings(config: Mapping, policy: str | None = None):
 def make_plant(plant_name: str, config: Mapping):
     if plant_name == "hands":
         return HandsPlant(config)
+    if plant_name == "sda5f":
+        return Sda5fPlant(config)
     raise ValueError(f"--plant must be one of {', '.join(PLANTS)}, got {plant_name!r}")
 
 
@@ -112,14 +131,14 @@ class _Series:
 def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
              video=None) -> RunRecord:
     """Walks the box once in the plant under the C++ controller and measures the outcome."""
-    settings = controller_settings(config, policy)
-    ctrl = runtime.Controller(settings)
     schedule = sorted(config["graph.schedule"], key=lambda e: e["from_step"])
     distance = config["walk.distance"]
     target = graph.WalkTarget(int(config["walk.steps"]), float(distance or 0.0))
     timeout = float(config["walk.timeout_s"])
     with make_plant(plant_name, config) as plant:
         sensors = plant.reset()
+        arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
+        ctrl = runtime.Controller(controller_settings(config, policy, arms))
         t0 = float(sensors["t"])
         ctrl.start(sensors, target)
         walker = ctrl.walker

@@ -32,6 +32,8 @@ RunWalk = Callable[[Config, str, str, str, Optional[Progress], Optional[VideoWri
 
 # Packaged overlays (configs/<name>.toml) applied over paper.toml before the user's config.
 OVERLAYS: dict[str, tuple[str, ...]] = {"sim": ("sim",), "exp1": ("exp1",), "walk": ()}
+# Packaged overlays a plant needs, laid over the scenario's (docs/configuration.md).
+PLANT_OVERLAYS: dict[str, tuple[str, ...]] = {"hands": (), "sda5f": ("sda5f",)}
 PAPER_SIM_MODES = ("QS", "DS", "DS", "DS")  # the paper's simulation: QS once, then DS three times
 
 

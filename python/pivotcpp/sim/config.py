@@ -44,6 +44,16 @@ class PlantConfig:
     hands_kp_orientation: float = 400.0  # N m/rad
     hands_kd_orientation: float = 60.0  # N m s/rad
     hands_contact_tolerance: float = 1e-3  # m: contact reported when the gap is below this
+    # sda5f.* — the robot plant (pivotcpp.sim.sda5f); the hands plant ignores these
+    sda5f_urdf: str = ""  # "" = the packaged urdf/sda5f.urdf
+    sda5f_base_position: tuple = (0.72, 0.0, 0.25)  # base_link in the world, m
+    sda5f_base_yaw_deg: float = 180.0  # facing -x: the box walks towards the robot
+    sda5f_approach_yaw_deg: float = 20.0  # grasp approach, see grasp_rotation_body
+    sda5f_approach_pitch_deg: float = 0.0
+    sda5f_approach_roll_deg: float = 180.0
+    sda5f_contact_stiffness: float = 3.0e4  # N/m, the ball's (rubber) contact
+    sda5f_contact_damping: float = 300.0  # N s/m
+    sda5f_effort_scale: float = 1.0  # motor force limits = URDF effort x this
     # sim.*
     sim_dt: float = 0.001  # physics step, s
     sim_control_period_s: float = 0.01  # one plant.step(), a whole number of physics steps
@@ -76,7 +86,10 @@ class PlantConfig:
         for f in fields(self):
             value = getattr(self, f.name)
             key = f.name.replace("_", ".", 1)
-            if isinstance(f.default, bool):
+            if isinstance(f.default, str):
+                if not isinstance(value, str):
+                    raise ValueError(f"{key}: expected a string, got {value!r}")
+            elif isinstance(f.default, bool):
                 if not isinstance(value, (bool, np.bool_)):
                     raise ValueError(f"{key}: expected true or false, got {value!r}")
                 object.__setattr__(self, f.name, bool(value))

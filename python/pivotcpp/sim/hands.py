@@ -113,11 +113,11 @@ class HandsPlant:
         self._t = 0.0
         self._pushes = []
         self._q_cmd_prev = {}
-        hold = self.command_following_box(*self._box_pose())
+        hold = self._parse_command(self._settle_command())
         # Contacts appear only after a step (getContactPoints is empty right after
-        # createMultiBody): settle a few steps holding the balls where they are.
+        # createMultiBody): settle a few steps holding the hands where they are.
         for _ in range(max(1, self.config.sim_settle_steps)):
-            self._physics_step(self._parse_command(hold), 0.0, {})
+            self._physics_step(hold, 0.0, {})
         self._forces = {i: np.zeros(3) for i in HANDS}
         self._contacts = {i: self._hand_contact(i)[1] for i in HANDS}
         self._q_cmd_prev = {}
@@ -170,7 +170,15 @@ class HandsPlant:
                                 physicsClientId=c)
         p.changeVisualShape(self.box_id, -1, textureUniqueId=texture, physicsClientId=c)
 
-        # balls, touching the ±y faces at body x = contact_ahead, z = 0
+        self._build_hands()
+        if self.gui:
+            p.resetDebugVisualizerCamera(1.3, 60.0, -30.0, list(box_pos), physicsClientId=c)
+            p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, physicsClientId=c)
+        self._built = True
+
+    def _build_hands(self):
+        """The two balls, touching the ±y faces at body x = contact_ahead, z = 0."""
+        c, cfg = self._client, self.config
         r = cfg.hands_ball_radius
         box_pos, box_quat = self._box_pose()[:2]
         R = quat_to_matrix(box_quat)
@@ -191,12 +199,12 @@ class HandsPlant:
                              localInertiaDiagonal=[cfg.hands_ball_inertia] * 3,
                              physicsClientId=c)
             self.ball_ids[i] = ball
-        if self.gui:
-            p.resetDebugVisualizerCamera(1.3, 60.0, -30.0, list(box_pos), physicsClientId=c)
-            p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, physicsClientId=c)
-        self._built = True
 
     # ------------------------------------------------------------------ commands
+    def _settle_command(self) -> dict:
+        """What reset() applies while contacts form: hold the hands on the box."""
+        return self.command_following_box(*self._box_pose())
+
     def hand_contact_body(self, hand: int) -> np.ndarray:
         """Contact point of ``hand`` on the box surface, box frame."""
         half_y = self.config.box_size[1] / 2
@@ -295,6 +303,11 @@ class HandsPlant:
         self._pushes.append([force, point, max(1, int(round(duration / self.config.sim_dt)))])
 
     def _physics_step(self, cmd: dict, tau: float, omega_ref: dict) -> None:
+        self._drive_hands(cmd, tau, omega_ref)
+        self._apply_pushes()
+        p.stepSimulation(physicsClientId=self._client)
+
+    def _drive_hands(self, cmd: dict, tau: float, omega_ref: dict) -> None:
         cfg, c = self.config, self._client
         for i, ball in self.ball_ids.items():
             hand = cmd[i]
@@ -319,6 +332,9 @@ class HandsPlant:
             p.applyExternalForce(ball, -1, force.tolist(), pos.tolist(), p.WORLD_FRAME,
                                  physicsClientId=c)
             p.applyExternalTorque(ball, -1, torque.tolist(), p.WORLD_FRAME, physicsClientId=c)
+
+    def _apply_pushes(self) -> None:
+        c = self._client
         if self._pushes:
             com = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)[0]
             for push in self._pushes:
@@ -327,21 +343,31 @@ class HandsPlant:
                                      p.WORLD_FRAME, physicsClientId=c)
                 push[2] -= 1
             self._pushes = [push for push in self._pushes if push[2] > 0]
-        p.stepSimulation(physicsClientId=c)
 
     # ------------------------------------------------------------------ sensing
     def _hand_contact(self, hand: int):
         """(force of the ball ON the box, world; touching) from the last physics step."""
-        ball, box = self.ball_ids[hand], self.box_id
+        box = self.box_id
         force = np.zeros(3)
         touching = False
-        for pt in p.getContactPoints(bodyA=ball, bodyB=box, physicsClientId=self._client):
+        for pt in self._hand_contact_points(hand):
             n_on_b = np.asarray(pt[7])
             # force on B: −normal·n_B + friction along the lateral directions (TRAPS.md)
             on_b = (-pt[9] * n_on_b + pt[10] * np.asarray(pt[11]) + pt[12] * np.asarray(pt[13]))
             force += on_b if pt[2] == box else -on_b
             touching = touching or pt[8] <= self.config.hands_contact_tolerance
         return force, touching
+
+    def _hand_contact_points(self, hand: int):
+        return p.getContactPoints(bodyA=self.ball_ids[hand], bodyB=self.box_id,
+                                  physicsClientId=self._client)
+
+    def _hand_state(self, hand: int):
+        """(position, linear velocity) of the hand's ball centre, world."""
+        ball = self.ball_ids[hand]
+        pos = p.getBasePositionAndOrientation(ball, physicsClientId=self._client)[0]
+        vel = p.getBaseVelocity(ball, physicsClientId=self._client)[0]
+        return np.array(pos), np.array(vel)
 
     def _box_pose(self):
         c = self._client
@@ -353,11 +379,8 @@ class HandsPlant:
         pos, quat, lin, ang = self._box_pose()
         sensors = {"t": self._t, "box_position": pos, "box_quaternion": quat,
                    "box_linear_velocity": lin, "box_angular_velocity": ang}
-        for i, ball in self.ball_ids.items():
-            ball_pos = p.getBasePositionAndOrientation(ball, physicsClientId=self._client)[0]
-            ball_vel = p.getBaseVelocity(ball, physicsClientId=self._client)[0]
-            sensors[f"hand{i}_position"] = np.array(ball_pos)
-            sensors[f"hand{i}_velocity"] = np.array(ball_vel)
+        for i in HANDS:
+            sensors[f"hand{i}_position"], sensors[f"hand{i}_velocity"] = self._hand_state(i)
             sensors[f"hand{i}_force"] = self._forces[i].copy()
             sensors[f"hand{i}_in_contact"] = bool(self._contacts[i])
         return sensors

@@ -5,13 +5,20 @@
 // Deterministic; everything sized at construction; tick() allocates nothing and never throws.
 
 #include <Eigen/Core>
+#include <memory>
+#include <string>
 
 #include "pivot/control/impedance.hpp"
 #include "pivot/graph/walker.hpp"
+#include "pivot/kinematics/arm_kinematics.hpp"
 #include "pivot/model/polyhedron.hpp"
 #include "pivot/mpc/pivot_mpc.hpp"
 
 namespace pivot::runtime {
+
+/// Joint-space vectors of one arm: up to kMaxArmJoints entries, stored inline (no heap).
+constexpr int kMaxArmJoints = 8;
+using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxArmJoints, 1>;
 
 /// What the plant measures each tick (world frame unless said otherwise).
 struct Sensors {
@@ -25,6 +32,9 @@ struct Sensors {
   /// The force each hand applies on the box (N).
   Eigen::Vector3d hand_force[2]{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   bool hand_in_contact[2]{true, true};
+  /// Joint positions (rad) of the arm serving each hand, shoulder first; used only when the
+  /// controller drives arms (ControllerSettings::arms.enabled), empty otherwise.
+  JointVector joint_position[2]{};
 };
 
 /// What the controller asks of each hand.
@@ -59,6 +69,45 @@ struct Command {
   Eigen::Vector3d position_reference{Eigen::Vector3d::Zero()};
   qp::Status qp_status = qp::Status::kNotSolved;
   int qp_iterations = 0;
+  /// Joint velocities (rad/s) for each arm, from IK of the hand commands; empty without arms.
+  JointVector joint_velocity[2]{};
+};
+
+/// The arm layer: turns the hand commands into joint velocities of two velocity-controlled arms
+/// (the SDA5F on its FS100). Per hand, with n the inward normal and P = I − n nᵀ,
+///   v = v_ref + k_p P (p_ref − p) + n (f_ref − f)·n / D_n     (position along the face,
+///                                                              admittance along the normal)
+///   ω = ω_box + k_r log(R_ref R_grasp R_handᵀ)               (the ball turns with the box)
+/// and q̇ = velocity IK of [v; ω] in the arm's base frame, scaled uniformly into the joint
+/// velocity limits. p and R_hand come from FK of the measured joints; R_grasp is the hand's
+/// orientation in the box frame, latched by Controller::start.
+struct ArmSettings {
+  bool enabled = false;
+  std::string urdf_path;
+  std::string base_link = "torso_link_b1";  ///< the chains' base (fixed while walking)
+  /// Tip (ball centre) link of the arm serving hand 1 (the box's −y face) and hand 2 (+y).
+  std::string tip_link[2] = {"arm_left_ball", "arm_right_ball"};
+  int min_joints = 6;
+  /// Pose of base_link in the world (the robot's placement, torso angle included).
+  Eigen::Vector3d base_position_world{Eigen::Vector3d::Zero()};
+  Eigen::Vector4d base_quaternion_world{0.0, 0.0, 0.0, 1.0};  ///< (x, y, z, w)
+  double position_gain = 20.0;     ///< k_p, 1/s
+  double normal_damping = 1000.0;  ///< D_n, N·s/m (stable when k_contact·period/D_n < 1)
+  double orientation_gain = 5.0;   ///< k_r, 1/s
+  double velocity_limit_fraction = 1.0;  ///< of the URDF's joint velocity limits, (0, 1]
+  kinematics::IkSettings ik{};
+
+  /// Throws std::invalid_argument naming the field (only checked when enabled).
+  void validate() const;
+};
+
+/// Wall time of the parts of the last tick, seconds (steady clock).
+struct TickTimings {
+  double graph_s = 0.0;      ///< disturbance check, node arrivals, reference sampling
+  double mpc_s = 0.0;        ///< QP build and solve
+  double impedance_s = 0.0;  ///< hand commands (impedance, grip)
+  double ik_s = 0.0;         ///< arm layer (FK, velocity IK); 0 without arms
+  double total_s = 0.0;
 };
 
 /// Everything the controller needs, validated once (validate() throws std::invalid_argument).
@@ -77,6 +126,8 @@ struct ControllerSettings {
   control::ImpedanceGains impedance{};
   /// Control period (s): the impedance integrates over it.
   double period_s = 0.01;
+  /// Optional arm layer (IK to joint velocities); off: hand commands only.
+  ArmSettings arms{};
 
   void validate() const;
 };
@@ -86,7 +137,9 @@ class Controller {
   explicit Controller(const ControllerSettings& settings);
 
   /// Begins the walk from the box's pose in `sensors` (it must be resting flat): the graph
-  /// starts at REST at sensors.t_s. Throws std::invalid_argument on a bad pose or target.
+  /// starts at REST at sensors.t_s. With arms, also latches each hand's grasp orientation from
+  /// FK of sensors.joint_position. Throws std::invalid_argument on a bad pose, target or joint
+  /// vector.
   void start(const Sensors& sensors, const graph::WalkTarget& target);
 
   /// One control tick. Allocates nothing, never throws.
@@ -100,9 +153,15 @@ class Controller {
   const mpc::HandContact& contact(int i) const noexcept { return contact_[i]; }
   /// The last x0 = [Ψ; ω_body] the MPC was given.
   const mpc::Vector6d& state() const noexcept { return x0_; }
+  /// Where the last tick spent its time.
+  const TickTimings& last_timings() const noexcept { return timings_; }
+  bool has_arms() const noexcept { return arm_[0] != nullptr; }
+  /// The kinematics of the arm serving hand i (0 or 1); requires has_arms().
+  const kinematics::ArmKinematics& arm(int i) const { return *arm_[i]; }
 
  private:
   bool sensors_finite(const Sensors& s) const noexcept;
+  void arm_commands(const Sensors& s, Command& command) noexcept;
 
   ControllerSettings settings_;
   model::RigidBody body_;
@@ -118,6 +177,13 @@ class Controller {
   int anchor_edge_ = -2;
   Eigen::Vector3d anchor_world_{Eigen::Vector3d::Zero()};
   bool started_ = false;
+  // Arm layer (null without arms).
+  std::unique_ptr<kinematics::ArmKinematics> arm_[2];
+  Eigen::Matrix3d base_rotation_{Eigen::Matrix3d::Identity()};
+  Eigen::Vector3d base_position_{Eigen::Vector3d::Zero()};
+  Eigen::Matrix3d grasp_[2]{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
+  Eigen::VectorXd q_[2], qdot_[2];
+  TickTimings timings_{};
 };
 
 }  // namespace pivot::runtime

@@ -1,0 +1,326 @@
+"""The ``sda5f`` plant: the dual-arm robot of urdf/sda5f.urdf walking the box in PyBullet.
+
+Same world and interface as the ``hands`` plant (table, AprilTag box, ``reset() -> sensors``,
+``step(command) -> sensors``, ``measure()``), with the two balls on the robot's tool flanges:
+
+- **Joints are velocity-controlled**, as on the FS100: each control period applies the command's
+  ``arm1_joint_velocity`` / ``arm2_joint_velocity`` (rad/s, the arm's 7 joints from the shoulder)
+  with PyBullet's VELOCITY_CONTROL and the URDF's effort limits as the motor force limits. The
+  torso joint is held still. Hand 1 (the box's −y face) is the arm nearer that face.
+- **Wrist force sensors**: ``enableJointForceTorqueSensor`` on the fixed ``*_joint_ft_sensor``;
+  the reading is turned into the force the ball applies ON the box (world frame) by removing the
+  weight of what hangs below the sensor (sensor body and ball), as a real sensor's gravity
+  compensation does. ``hand{i}_force`` is its mean over the period's physics steps.
+- **Sensors** add ``arm{i}_joint_position`` / ``arm{i}_joint_velocity`` (7 each) to the hands
+  plant's keys; ``hand{i}_position`` is the ball centre from the simulated link state.
+- The ball is a soft contact (``sda5f.contact_stiffness`` / ``contact_damping``, a rubber ball):
+  the force loop around a velocity-controlled arm needs a finite contact stiffness (TRAPS.md,
+  "Admittance on stiff contact").
+
+``reset()`` places the arms by inverse kinematics so that the balls touch the faces at the grasp
+(``hands.contact_ahead``) with the approach set by ``sda5f.approach_*_deg``; the box is never
+moved by anything but contact.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from .. import _core
+from .config import PlantConfig
+from .hands import _INWARD_NORMAL_BODY, _START_GAP_M, HANDS, HandsPlant
+from .rotation import quat_from_matrix, quat_to_matrix
+
+__all__ = ["Sda5fPlant", "default_urdf_path", "grasp_rotation_body", "ARM_JOINTS"]
+
+ARM_JOINTS = 7
+_ARM_NAMES = ("arm_left", "arm_right")
+_TORSO_JOINT = "torso_joint_b1"
+_ARM_BASE_LINK = "torso_link_b1"
+_PEDESTAL_HALF_M = 0.15  # half the 0.3 m pedestal (urdf/sda5f.urdf's base_link box)
+
+
+def default_urdf_path() -> Path:
+    """urdf/sda5f.urdf: installed inside the package, or the source tree's copy."""
+    installed = Path(str(resources.files("pivotcpp"))) / "urdf" / "sda5f.urdf"
+    if installed.is_file():
+        return installed
+    return Path(__file__).resolve().parents[3] / "urdf" / "sda5f.urdf"
+
+
+def _rot(axis: int, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def grasp_rotation_body(hand: int, yaw_deg: float, pitch_deg: float, roll_deg: float):
+    """Orientation of the ball link in the box frame at the grasp (hand 1 on −y, 2 on +y).
+
+    With all angles 0 the flange's z (the approach) is the face's inward normal and its x points
+    down. ``yaw`` turns the approach about the box's z towards +x (the robot's side), ``pitch``
+    tilts it to come from above, ``roll`` turns the flange about its own z; hand 2 mirrors
+    hand 1.
+    """
+    n = _INWARD_NORMAL_BODY[hand]
+    x = np.array([0.0, 0.0, -1.0])
+    R0 = np.column_stack([x, np.cross(n, x), n])
+    s = 1.0 if hand == 1 else -1.0
+    return (_rot(2, s * math.radians(yaw_deg)) @ _rot(0, -s * math.radians(pitch_deg)) @ R0
+            @ _rot(2, math.radians(roll_deg)))
+
+
+class Sda5fPlant(HandsPlant):
+    """The box walked by the SDA5F's two arms. ``with Sda5fPlant(cfg) as plant: ...``"""
+
+    def __init__(self, config: Mapping | PlantConfig | None = None, *, gui: bool | None = None,
+                 cache_dir=None, urdf_path=None):
+        super().__init__(config, gui=gui, cache_dir=cache_dir)
+        self.urdf_path = Path(urdf_path) if urdf_path is not None else (
+            Path(self.config.sda5f_urdf) if self.config.sda5f_urdf else default_urdf_path())
+        if not self.urdf_path.is_file():
+            raise ValueError(f"sda5f.urdf: no such file {str(self.urdf_path)!r}")
+        self.robot_id = -1
+        self.arm_of_hand: dict[int, str] = {}
+        self._joints: dict[int, list[int]] = {}
+        self._ft_joint: dict[int, int] = {}
+        self._ball_link: dict[int, int] = {}
+        self._below_sensor_kg: dict[int, float] = {}
+        self._kin: dict[str, object] = {}
+
+    # ------------------------------------------------------------------ placement
+    def base_pose(self):
+        """(position, 3×3 rotation) of the robot's base_link in the world."""
+        cfg = self.config
+        return np.asarray(cfg.sda5f_base_position, float), _rot(2, math.radians(
+            cfg.sda5f_base_yaw_deg))
+
+    def arm_base_pose(self):
+        """(position, rotation) of torso_link_b1 (the arms' chain base) at torso angle 0."""
+        pos, R = self.base_pose()
+        torso = self._kinematics("torso")
+        t, q = torso.fk(np.zeros(1))
+        return pos + R @ np.asarray(t), R @ quat_to_matrix(q)
+
+    def _kinematics(self, name: str):
+        if name not in self._kin:
+            path = str(self.urdf_path)
+            if name == "torso":
+                self._kin[name] = _core.kinematics.ArmKinematics(path, "base_link",
+                                                                 _ARM_BASE_LINK, 1)
+            else:
+                self._kin[name] = _core.kinematics.ArmKinematics(path, _ARM_BASE_LINK,
+                                                                 f"{name}_ball", ARM_JOINTS)
+        return self._kin[name]
+
+    def grasp_pose(self, hand: int, box_position, box_quaternion):
+        """World (position, rotation) of the ball centre touching its face at the grasp."""
+        cfg = self.config
+        R = quat_to_matrix(box_quaternion)
+        n = R @ _INWARD_NORMAL_BODY[hand]
+        centre = (np.asarray(box_position, float) + R @ self.hand_contact_body(hand)
+                  - (cfg.hands_ball_radius + _START_GAP_M) * n)
+        G = grasp_rotation_body(hand, cfg.sda5f_approach_yaw_deg, cfg.sda5f_approach_pitch_deg,
+                                cfg.sda5f_approach_roll_deg)
+        return centre, R @ G
+
+    def arm_settings(self):
+        """``runtime.ArmSettings`` for the controller's arm layer: this URDF, the chains from
+        torso_link_b1 to the balls of the arms serving hands 1 and 2, and the chain base's pose
+        in the world. Gains stay at their defaults (the driver sets them from ``arms.*``)."""
+        self._require_built()
+        s = _core.runtime.ArmSettings()
+        s.enabled = True
+        s.urdf_path = str(self.urdf_path)
+        s.base_link = _ARM_BASE_LINK
+        s.tip_link = (f"{self.arm_of_hand[1]}_ball", f"{self.arm_of_hand[2]}_ball")
+        s.min_joints = ARM_JOINTS
+        pos, R = self.arm_base_pose()
+        s.base_position_world = pos
+        s.base_quaternion_world = quat_from_matrix(R)
+        return s
+
+    # ------------------------------------------------------------------ world
+    def _check_placement(self):
+        """The pedestal (0.3 m square) must stand clear of the table top."""
+        cfg = self.config
+        pos, _ = self.base_pose()
+        half = np.asarray(cfg.table_size) / 2
+        gap = np.abs(pos[:2] - np.asarray(cfg.table_center)) - half - _PEDESTAL_HALF_M
+        if pos[2] < cfg.table_height and np.all(gap < 0):
+            raise ValueError(
+                f"sda5f.base_position {list(pos)} puts the robot's pedestal inside the table "
+                f"(table.center {list(cfg.table_center)}, table.size {list(cfg.table_size)}); "
+                f"lay configs/sda5f.toml over the scenario (the CLI's --plant sda5f does) or "
+                f"move the table or the robot")
+
+    def _build_hands(self):
+        c, cfg = self._client, self.config
+        self._check_placement()
+        base_pos, base_R = self.base_pose()
+        self.robot_id = p.loadURDF(str(self.urdf_path), basePosition=list(base_pos),
+                                   baseOrientation=list(quat_from_matrix(base_R)),
+                                   useFixedBase=True,
+                                   flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        names = {}
+        for j in range(p.getNumJoints(self.robot_id, physicsClientId=c)):
+            info = p.getJointInfo(self.robot_id, j, physicsClientId=c)
+            names[info[1].decode()] = j
+            names[info[12].decode()] = j  # child link name -> its index (link j)
+            # No joint friction/damping: the motors do the work.
+            p.changeDynamics(self.robot_id, j, linearDamping=0.0, angularDamping=0.0,
+                             physicsClientId=c)
+        self._torso = names[_TORSO_JOINT]
+
+        # Which arm serves which face: the one whose shoulder is on that side of the box.
+        box_pos, box_quat = self._box_pose()[:2]
+        R_box = quat_to_matrix(box_quat)
+        side = {}
+        for arm in _ARM_NAMES:
+            shoulder = p.getLinkState(self.robot_id, names[f"{arm}_link_1_s"],
+                                      physicsClientId=c)[4]
+            side[arm] = float((R_box.T @ (np.asarray(shoulder) - box_pos))[1])
+        order = sorted(_ARM_NAMES, key=lambda a: side[a])
+        self.arm_of_hand = {1: order[0], 2: order[1]}
+
+        arm_pos, arm_R = self.arm_base_pose()
+        self.ball_ids = {}
+        for i in HANDS:
+            arm = self.arm_of_hand[i]
+            kin = self._kinematics(arm)
+            self._joints[i] = [names[n] for n in kin.joint_names]
+            self._ft_joint[i] = names[f"{arm}_joint_ft_sensor"]
+            self._ball_link[i] = names[f"{arm}_ball"]
+            self._below_sensor_kg[i] = sum(
+                p.getDynamicsInfo(self.robot_id, names[link], physicsClientId=c)[0]
+                for link in (f"{arm}_link_ft_sensor", f"{arm}_ball"))
+            target, R_target = self.grasp_pose(i, box_pos, box_quat)
+            q, result = kin.ik_result(arm_R.T @ (target - arm_pos),
+                                      quat_from_matrix(arm_R.T @ R_target), kin.posture)
+            if not result.ok:
+                raise ValueError(
+                    f"sda5f: the {arm} cannot reach the box's grasp at the start (IK error "
+                    f"{1000 * result.position_error_m:.1f} mm); move the robot "
+                    f"(sda5f.base_position) or the box (box.initial_position)")
+            for j, qj in zip(self._joints[i], q):
+                p.resetJointState(self.robot_id, j, float(qj), 0.0, physicsClientId=c)
+            p.enableJointForceTorqueSensor(self.robot_id, self._ft_joint[i], True,
+                                           physicsClientId=c)
+            p.changeDynamics(self.robot_id, self._ball_link[i],
+                             lateralFriction=cfg.friction_hand, spinningFriction=0.0,
+                             rollingFriction=0.0, restitution=0.0,
+                             contactStiffness=cfg.sda5f_contact_stiffness,
+                             contactDamping=cfg.sda5f_contact_damping, physicsClientId=c)
+            self.ball_ids[i] = self.robot_id
+        self._effort = {j: cfg.sda5f_effort_scale * p.getJointInfo(
+            self.robot_id, j, physicsClientId=c)[10] for i in HANDS for j in self._joints[i]}
+        self._effort[self._torso] = cfg.sda5f_effort_scale * p.getJointInfo(
+            self.robot_id, self._torso, physicsClientId=c)[10]
+        self._joint_velocity = {i: np.zeros(ARM_JOINTS) for i in HANDS}
+        self._apply_joint_velocities()
+
+    # ------------------------------------------------------------------ commands
+    def _settle_command(self) -> dict:
+        command = super()._settle_command()
+        for i in HANDS:
+            command[f"arm{i}_joint_velocity"] = np.zeros(ARM_JOINTS)
+        return command
+
+    def _parse_command(self, command: Mapping) -> dict:
+        parsed = super()._parse_command(command)
+        for i in HANDS:
+            key = f"arm{i}_joint_velocity"
+            if key not in command:
+                raise ValueError(f"command is missing {key!r} ({ARM_JOINTS} joint velocities, "
+                                 f"rad/s): the sda5f plant needs the arm controller's output")
+            try:
+                arr = np.array(command[key], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{key}: expected {ARM_JOINTS} numbers, got "
+                                 f"{command[key]!r}") from None
+            if arr.shape != (ARM_JOINTS,):
+                raise ValueError(f"{key}: expected shape ({ARM_JOINTS},), got {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{key}: non-finite value {arr.tolist()}")
+            parsed[i]["joint_velocity"] = arr
+        return parsed
+
+    def step(self, command: Mapping) -> dict:
+        """Apply the joint velocities for one control period; return the sensors at its end."""
+        self._require_built()
+        cmd = self._parse_command(command)
+        for i in HANDS:
+            self._joint_velocity[i] = cmd[i]["joint_velocity"]
+        self._apply_joint_velocities()
+        n_sub = self.config.substeps
+        force_sum = {i: np.zeros(3) for i in HANDS}
+        for _ in range(n_sub):
+            self._apply_pushes()
+            p.stepSimulation(physicsClientId=self._client)
+            for i in HANDS:
+                force_sum[i] += self._wrist_force(i)
+                self._contacts[i] = self._hand_contact(i)[1]
+        self._forces = {i: force_sum[i] / n_sub for i in HANDS}
+        self._t += n_sub * self.config.sim_dt
+        return self._sensors()
+
+    def _physics_step(self, cmd: dict, tau: float, omega_ref: dict) -> None:
+        # reset()'s settling: joints held still (the velocities set in _build_hands).
+        self._apply_pushes()
+        p.stepSimulation(physicsClientId=self._client)
+
+    def _apply_joint_velocities(self) -> None:
+        c = self._client
+        joints = [self._torso] + [j for i in HANDS for j in self._joints[i]]
+        velocities = [0.0] + [float(v) for i in HANDS for v in self._joint_velocity[i]]
+        p.setJointMotorControlArray(self.robot_id, joints, p.VELOCITY_CONTROL,
+                                    targetVelocities=velocities,
+                                    forces=[self._effort[j] for j in joints],
+                                    physicsClientId=c)
+
+    # ------------------------------------------------------------------ sensing
+    def _wrist_force(self, hand: int) -> np.ndarray:
+        """Force of the ball ON the box (world, N) from the wrist sensor, weight removed."""
+        c = self._client
+        reaction = p.getJointState(self.robot_id, self._ft_joint[hand], physicsClientId=c)[2]
+        link = p.getLinkState(self.robot_id, self._ft_joint[hand], physicsClientId=c)
+        R = quat_to_matrix(link[5])  # the joint frame = the sensor link's URDF frame
+        on_child = R @ np.asarray(reaction[:3])  # the parent's force on the sensor body
+        weight = np.array([0.0, 0.0, -self.config.sim_gravity * self._below_sensor_kg[hand]])
+        return on_child + weight
+
+    def _hand_contact_points(self, hand: int):
+        return p.getContactPoints(bodyA=self.robot_id, bodyB=self.box_id,
+                                  linkIndexA=self._ball_link[hand],
+                                  physicsClientId=self._client)
+
+    def contact_force(self, hand: int) -> np.ndarray:
+        """Ground truth: the ball's force on the box from the contact points (for tests)."""
+        return self._hand_contact(hand)[0]
+
+    def _hand_state(self, hand: int):
+        state = p.getLinkState(self.robot_id, self._ball_link[hand], computeLinkVelocity=1,
+                               physicsClientId=self._client)
+        return np.array(state[4]), np.array(state[6])
+
+    def joint_state(self, hand: int):
+        """(positions, velocities) of the arm serving ``hand``, shoulder first."""
+        states = p.getJointStates(self.robot_id, self._joints[hand],
+                                  physicsClientId=self._client)
+        return (np.array([s[0] for s in states]), np.array([s[1] for s in states]))
+
+    def _sensors(self) -> dict:
+        sensors = super()._sensors()
+        for i in HANDS:
+            q, qd = self.joint_state(i)
+            sensors[f"arm{i}_joint_position"] = q
+            sensors[f"arm{i}_joint_velocity"] = qd
+        return sensors
