@@ -172,7 +172,8 @@ class HandsPlant:
 
         self._build_hands()
         if self.gui:
-            p.resetDebugVisualizerCamera(1.3, 60.0, -30.0, list(box_pos), physicsClientId=c)
+            p.resetDebugVisualizerCamera(1.3, 60.0, -30.0, list(self._box_pose()[0]),
+                                         physicsClientId=c)
             p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, physicsClientId=c)
         self._built = True
 
