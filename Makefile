@@ -52,6 +52,7 @@ test: test-cpp test-python
 demo: setup
 	$(VENV)/bin/pivotcpp run sim --out $(OUT)/sim
 	$(VENV)/bin/pivotcpp run exp1 --out $(OUT)/exp1
+	$(VENV)/bin/pivotcpp run exp1 --plant sda5f --out $(OUT)/exp1_sda5f
 
 bench: setup
 	$(VENV)/bin/pivotcpp bench mpc --out $(OUT)/bench

@@ -143,6 +143,16 @@ Controller::Controller(const ControllerSettings& settings)
 }
 
 void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) {
+  for (int i = 0; has_arms() && i < 2; ++i) {
+    const int n = arm_[i]->num_joints();
+    if (sensors.joint_position[i].size() != n || !sensors.joint_position[i].allFinite()) {
+      throw std::invalid_argument(
+          "pivot::runtime::Controller::start: sensors.joint_position[" + std::to_string(i) +
+          "] must hold " + std::to_string(n) + " finite joint positions of " +
+          arm_[i]->tip_link() + "'s arm, got " +
+          std::to_string(sensors.joint_position[i].size()) + " entries");
+    }
+  }
   if (!sensors_finite(sensors)) {
     throw std::invalid_argument("pivot::runtime::Controller::start: NaN or Inf in the sensors");
   }
@@ -155,14 +165,6 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   if (has_arms()) {
     const Eigen::Matrix3d R_box = model::rotation_from_quaternion(sensors.box_quaternion);
     for (int i = 0; i < 2; ++i) {
-      const int n = arm_[i]->num_joints();
-      if (sensors.joint_position[i].size() != n || !sensors.joint_position[i].allFinite()) {
-        throw std::invalid_argument(
-            "pivot::runtime::Controller::start: sensors.joint_position[" + std::to_string(i) +
-            "] must hold " + std::to_string(n) + " finite joint positions of " +
-            arm_[i]->tip_link() + "'s arm, got " +
-            std::to_string(sensors.joint_position[i].size()));
-      }
       Eigen::Isometry3d T;
       q_[i] = sensors.joint_position[i];
       arm_[i]->fk(q_[i], T);
