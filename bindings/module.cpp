@@ -14,6 +14,7 @@ void bind_graph(py::module_& m);
 void bind_runtime(py::module_& m);
 void bind_kinematics(py::module_& m);
 void bind_realtime(py::module_& m);
+void bind_vision(py::module_& m);
 }  // namespace pivot::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -34,4 +35,6 @@ PYBIND11_MODULE(_core, m) {
   pivot::bindings::bind_realtime(runtime);
   auto kinematics = m.def_submodule("kinematics", "URDF -> KDL chains: FK and IK");
   pivot::bindings::bind_kinematics(kinematics);
+  auto vision = m.def_submodule("vision", "AprilTag detection and the box's pose from cameras");
+  pivot::bindings::bind_vision(vision);
 }

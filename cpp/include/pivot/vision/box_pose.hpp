@@ -1,0 +1,182 @@
+#pragma once
+// pivot::vision::BoxPoseEstimator — the box's pose in the world from AprilTags on its faces seen
+// by fixed, calibrated cameras (docs/vision.md).
+//
+// Frames: a tag on a face has x = right_body, y = −up_body, z = −normal_body (into the box), the
+// apriltag convention seen from outside (python/pivotcpp/sim/tags.py). A camera is the OpenCV
+// camera (x right, y down, z forward) with pinhole intrinsics K and the world → camera transform
+// T_camera_world. Euler angles are [roll, pitch, yaw] with R = Rz(yaw) Ry(pitch) Rx(roll) and
+// quaternions (x, y, z, w), as everywhere in pivotcpp (pivot/model/rotation.hpp).
+//
+// The estimate of one frame set (one image per camera), in three stages:
+//   1. per camera and tag: detection, the tag's pose (IPPE, both planar solutions kept), the box
+//      pose it implies, a weight w = (tag area in px²) · cos(viewing angle);
+//   2. fusion (fuse_box_poses): the reference is the observation with the most weight within
+//      max_orientation_deviation_rad and max_position_deviation_m of it (a consensus; ties to the
+//      weighted medoid of the orientations); a tag whose primary solution is far from it but
+//      whose alternative is close switches to it (the planar ambiguity); tags beyond the
+//      thresholds are outliers; the inliers' weighted mean (chordal mean of the rotations, then
+//      once more against that mean) is the fused pose;
+//   3. refinement (refine_box_pose): Gauss–Newton on the reprojection error of every inlier
+//      corner in every camera at once, started from the fused pose (kept only if it lowers the
+//      error).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <vector>
+
+#include "pivot/vision/tag_detector.hpp"
+
+namespace pivot::vision {
+
+/// One tag on the box, in the box's body frame (metres).
+struct BoxTag {
+  int tag_id = -1;
+  Eigen::Vector3d center_body = Eigen::Vector3d::Zero();  ///< tag centre (on the face)
+  Eigen::Vector3d right_body = Eigen::Vector3d::UnitY();  ///< tag x
+  Eigen::Vector3d up_body = Eigen::Vector3d::UnitZ();     ///< −tag y
+  double size_m = 0.0;                                    ///< black border edge
+
+  /// Outward normal = right × up (= −tag z).
+  Eigen::Vector3d normal_body() const noexcept { return right_body.cross(up_body); }
+  /// Columns: tag x, y, z in body coordinates.
+  Eigen::Matrix3d R_body_tag() const noexcept;
+  /// The four corners in detection order (apriltag's p[0..3]), body frame.
+  std::array<Eigen::Vector3d, 4> corners_body() const noexcept;
+};
+
+/// The tags on the box; validated once (ids in 0..586 and unique, right ⟂ up, unit, size > 0).
+class BoxTagLayout {
+ public:
+  BoxTagLayout() = default;
+  explicit BoxTagLayout(std::vector<BoxTag> tags);
+
+  const std::vector<BoxTag>& tags() const noexcept { return tags_; }
+  /// The tag with this id, or nullptr.
+  const BoxTag* find(int tag_id) const noexcept;
+
+ private:
+  std::vector<BoxTag> tags_;
+  std::vector<int> index_of_id_;  // id -> index into tags_, -1 if absent
+};
+
+/// A calibrated camera: intrinsics and the world → OpenCV camera transform.
+struct CameraModel {
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
+
+  /// Throws std::invalid_argument (bad intrinsics, non-rigid T_camera_world).
+  void validate() const;
+};
+
+/// How per-tag poses are fused; validate() throws std::invalid_argument naming the field.
+struct FusionSettings {
+  double max_orientation_deviation_rad = 0.0873;  ///< 5°: farther from the reference = outlier
+  double max_position_deviation_m = 0.02;
+  /// Tags seen more obliquely than acos(min_view_cos) from their normal are not used (their
+  /// corners are poorly localised). 0.15 ≈ 81°.
+  double min_view_cos = 0.15;
+  bool refine = true;  ///< stage 3, the joint reprojection refinement
+  int refine_iterations = 10;
+  /// An estimate whose final reprojection RMS exceeds this is reported invalid.
+  double max_reprojection_rms_px = 3.0;
+
+  void validate() const;
+};
+
+/// One tag in one camera and the box pose it implies.
+struct TagObservation {
+  int camera = 0;
+  int tag_id = -1;
+  std::array<Eigen::Vector2d, 4> corners_px{};
+  double area_px2 = 0.0;
+  double view_cos = 1.0;  ///< cos of the angle between the tag's normal and the ray to the camera
+  double weight = 0.0;    ///< area_px2 · view_cos (set by the estimator; any w > 0 for fusion)
+  Eigen::Matrix3d R_world_box = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t_world_box = Eigen::Vector3d::Zero();
+  /// The other planar (IPPE) solution, if any.
+  bool has_alternative = false;
+  Eigen::Matrix3d R_world_box_alt = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t_world_box_alt = Eigen::Vector3d::Zero();
+  bool inlier = false;            ///< set by fuse_box_poses
+  bool used_alternative = false;  ///< set by fuse_box_poses
+};
+
+/// The box's pose from one frame set.
+struct BoxPoseEstimate {
+  bool valid = false;
+  double timestamp_s = 0.0;  ///< the frame set's time stamp
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
+  Eigen::Vector4d quaternion_xyzw = Eigen::Vector4d(0, 0, 0, 1);
+  Eigen::Vector3d euler_rpy = Eigen::Vector3d::Zero();  ///< [roll, pitch, yaw], rad
+  int tags_used = 0;      ///< inlier (camera, tag) pairs
+  int tags_rejected = 0;  ///< outliers (too oblique ones are not counted)
+  int cameras_used = 0;   ///< cameras with at least one inlier
+  double reprojection_rms_px = 0.0;
+  double detect_time_s = 0.0;  ///< detection (incl. grey conversion), all cameras
+  double total_time_s = 0.0;   ///< detection + poses + fusion + refinement
+};
+
+/// Stage 2: fuses `observations` (weights > 0) into R_world_box, t_world_box; marks inliers.
+/// Returns the number of inliers (0: nothing usable, R and t untouched).
+int fuse_box_poses(std::vector<TagObservation>& observations, const FusionSettings& settings,
+                   Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box);
+
+/// Stage 3: Gauss–Newton on the reprojection error of the inliers' corners in all cameras, from
+/// (R, t). Residuals of a tag are weighted by its view_cos. Returns the final RMS reprojection
+/// error (px) of the returned pose; (R, t) are left unchanged if the refinement does not lower it.
+double refine_box_pose(const std::vector<TagObservation>& observations,
+                       const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                       int iterations, Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box);
+
+/// RMS reprojection error (px) of the inliers' corners at a box pose.
+double reprojection_rms(const std::vector<TagObservation>& observations,
+                        const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                        const Eigen::Matrix3d& R_world_box, const Eigen::Vector3d& t_world_box);
+
+struct BoxEstimatorSettings {
+  TagDetectorSettings detector;
+  FusionSettings fusion;
+
+  void validate() const {
+    detector.validate();
+    fusion.validate();
+  }
+};
+
+/// Detection + fusion + refinement for a fixed set of cameras and a box layout. Holds one
+/// TagDetector (not thread-safe: one estimator per thread).
+class BoxPoseEstimator {
+ public:
+  /// Throws std::invalid_argument for an empty camera list, invalid cameras or settings.
+  BoxPoseEstimator(BoxTagLayout layout, std::vector<CameraModel> cameras,
+                   const BoxEstimatorSettings& settings = {});
+
+  /// One image per camera (same order as the cameras). Throws std::invalid_argument for a wrong
+  /// number of images or an invalid view; otherwise the outcome is in out.valid.
+  void estimate(const ImageView* images, std::size_t count, double timestamp_s,
+                BoxPoseEstimate& out);
+  BoxPoseEstimate estimate(const std::vector<ImageView>& images, double timestamp_s);
+
+  /// Of the last estimate(): every detection per camera (also tags not in the layout) and the
+  /// observations behind the fusion.
+  const std::vector<std::vector<TagDetection>>& detections() const noexcept {
+    return detections_;
+  }
+  const std::vector<TagObservation>& observations() const noexcept { return observations_; }
+
+  const BoxTagLayout& layout() const noexcept { return layout_; }
+  const std::vector<CameraModel>& cameras() const noexcept { return cameras_; }
+  const BoxEstimatorSettings& settings() const noexcept { return settings_; }
+
+ private:
+  BoxTagLayout layout_;
+  std::vector<CameraModel> cameras_;
+  BoxEstimatorSettings settings_;
+  TagDetector detector_;
+  std::vector<std::vector<TagDetection>> detections_;
+  std::vector<TagObservation> observations_;
+};
+
+}  // namespace pivot::vision

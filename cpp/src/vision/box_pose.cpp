@@ -1,0 +1,399 @@
+// pivot::vision::BoxPoseEstimator: per-tag box poses, fusion, joint refinement (see the header).
+#include "pivot/vision/box_pose.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "pivot/model/rotation.hpp"
+
+namespace pivot::vision {
+
+namespace {
+
+constexpr int kMaxTagId = 586;  // tag36h11 has 587 codes
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Angle (rad) of the rotation A^T B, from the trace (clamped), robust enough at the degrees
+// the thresholds live at.
+double rotation_angle(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) noexcept {
+  const double c = 0.5 * ((A.transpose() * B).trace() - 1.0);
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
+// Nearest rotation (Frobenius) to M: the chordal L2 mean when M = Σ w_i R_i.
+Eigen::Matrix3d project_to_rotation(const Eigen::Matrix3d& M) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-12) return Eigen::Matrix3d::Identity() + model::skew(w);
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+}  // namespace
+
+// ---- layout, cameras, settings ------------------------------------------------------------------
+
+Eigen::Matrix3d BoxTag::R_body_tag() const noexcept {
+  Eigen::Matrix3d R;
+  R.col(0) = right_body;
+  R.col(1) = -up_body;
+  R.col(2) = -normal_body();
+  return R;
+}
+
+std::array<Eigen::Vector3d, 4> BoxTag::corners_body() const noexcept {
+  const Eigen::Matrix3d R = R_body_tag();
+  std::array<Eigen::Vector3d, 4> corners = tag_corners_tag_frame(size_m);
+  for (auto& c : corners) c = center_body + R * c;
+  return corners;
+}
+
+BoxTagLayout::BoxTagLayout(std::vector<BoxTag> tags)
+    : tags_(std::move(tags)), index_of_id_(kMaxTagId + 1, -1) {
+  require(!tags_.empty(), "layout: expected at least one tag");
+  for (std::size_t i = 0; i < tags_.size(); ++i) {
+    const BoxTag& t = tags_[i];
+    const std::string where = "layout: tag " + std::to_string(t.tag_id) + " (entry " +
+                              std::to_string(i) + "): ";
+    require(t.tag_id >= 0 && t.tag_id <= kMaxTagId,
+            where + "tag36h11 ids lie in 0.." + std::to_string(kMaxTagId));
+    require(index_of_id_[t.tag_id] < 0, where + "the id appears twice");
+    require(t.center_body.allFinite() && t.right_body.allFinite() && t.up_body.allFinite(),
+            where + "contains NaN or Inf");
+    require(std::abs(t.right_body.norm() - 1.0) < 1e-6 && std::abs(t.up_body.norm() - 1.0) < 1e-6,
+            where + "right_body and up_body must be unit vectors");
+    require(std::abs(t.right_body.dot(t.up_body)) < 1e-6,
+            where + "right_body and up_body must be perpendicular");
+    require(std::isfinite(t.size_m) && t.size_m > 0.0,
+            where + "size_m must be > 0, got " + std::to_string(t.size_m));
+    index_of_id_[t.tag_id] = static_cast<int>(i);
+  }
+}
+
+const BoxTag* BoxTagLayout::find(int tag_id) const noexcept {
+  if (tag_id < 0 || tag_id >= static_cast<int>(index_of_id_.size())) return nullptr;
+  const int i = index_of_id_[tag_id];
+  return i < 0 ? nullptr : &tags_[i];
+}
+
+void CameraModel::validate() const {
+  intrinsics.validate();
+  const Eigen::Matrix4d& T = T_camera_world.matrix();
+  require(T.allFinite(), "camera: T_camera_world contains NaN or Inf");
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  require((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
+              R.determinant() > 0.0,
+          "camera: T_camera_world's rotation is not a rotation (expected R^T R = I, det R = 1)");
+  require((T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() < 1e-9,
+          "camera: T_camera_world's last row must be [0, 0, 0, 1]");
+}
+
+void FusionSettings::validate() const {
+  require(std::isfinite(max_orientation_deviation_rad) && max_orientation_deviation_rad > 0.0,
+          "FusionSettings: max_orientation_deviation_rad must be > 0");
+  require(std::isfinite(max_position_deviation_m) && max_position_deviation_m > 0.0,
+          "FusionSettings: max_position_deviation_m must be > 0");
+  require(std::isfinite(min_view_cos) && min_view_cos >= 0.0 && min_view_cos < 1.0,
+          "FusionSettings: min_view_cos must lie in [0, 1), got " + std::to_string(min_view_cos));
+  require(refine_iterations >= 0 && refine_iterations <= 100,
+          "FusionSettings: refine_iterations must lie in 0..100");
+  require(std::isfinite(max_reprojection_rms_px) && max_reprojection_rms_px > 0.0,
+          "FusionSettings: max_reprojection_rms_px must be > 0");
+}
+
+// ---- fusion -------------------------------------------------------------------------------------
+
+int fuse_box_poses(std::vector<TagObservation>& obs, const FusionSettings& settings,
+                   Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box) {
+  for (auto& o : obs) {
+    o.inlier = false;
+    o.used_alternative = false;
+  }
+  auto close_to = [&](const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
+                      const Eigen::Matrix3d& R0, const Eigen::Vector3d& t0) {
+    return rotation_angle(R, R0) <= settings.max_orientation_deviation_rad &&
+           (t - t0).norm() <= settings.max_position_deviation_m;
+  };
+  auto supports = [&](const TagObservation& o, const Eigen::Matrix3d& R0,
+                      const Eigen::Vector3d& t0) {
+    return close_to(o.R_world_box, o.t_world_box, R0, t0) ||
+           (o.has_alternative && close_to(o.R_world_box_alt, o.t_world_box_alt, R0, t0));
+  };
+  // Reference: the observation with the largest weight of others within the thresholds of it
+  // (either planar solution counts: a consensus, robust to up to half the weight being wrong);
+  // ties go to the weighted medoid of the orientations.
+  int best = -1;
+  double best_support = -1.0;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (!(obs[i].weight > 0.0)) continue;
+    double support = 0.0, cost = 0.0;
+    for (const auto& o : obs) {
+      if (!(o.weight > 0.0)) continue;
+      if (supports(o, obs[i].R_world_box, obs[i].t_world_box)) support += o.weight;
+      cost += o.weight * rotation_angle(obs[i].R_world_box, o.R_world_box);
+    }
+    if (support > best_support * (1.0 + 1e-9) ||
+        (support >= best_support * (1.0 - 1e-9) && cost < best_cost)) {
+      best_support = support;
+      best_cost = cost;
+      best = static_cast<int>(i);
+    }
+  }
+  if (best < 0) return 0;
+  const Eigen::Matrix3d R_ref = obs[best].R_world_box;
+  const Eigen::Vector3d t_ref = obs[best].t_world_box;
+
+  // Inliers against the reference; the planar ambiguity resolved towards it. Then once more
+  // against the inliers' mean (the medoid is one observation, the mean is better).
+  Eigen::Matrix3d R_mean = R_ref;
+  Eigen::Vector3d t_mean = t_ref;
+  int inliers = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Matrix3d R_sum = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+    double w_sum = 0.0;
+    int n = 0;
+    for (auto& o : obs) {
+      if (!(o.weight > 0.0)) continue;
+      if (pass == 0 && o.has_alternative &&
+          rotation_angle(o.R_world_box_alt, R_mean) < rotation_angle(o.R_world_box, R_mean)) {
+        std::swap(o.R_world_box, o.R_world_box_alt);
+        std::swap(o.t_world_box, o.t_world_box_alt);
+        o.used_alternative = !o.used_alternative;
+      }
+      o.inlier = close_to(o.R_world_box, o.t_world_box, R_mean, t_mean);
+      if (!o.inlier) continue;
+      R_sum += o.weight * o.R_world_box;
+      t_sum += o.weight * o.t_world_box;
+      w_sum += o.weight;
+      ++n;
+    }
+    if (n == 0) break;  // the mean of pass 0 left everything out: keep pass 0's answer
+    R_mean = project_to_rotation(R_sum);
+    t_mean = t_sum / w_sum;
+    inliers = n;
+    R_world_box = R_mean;
+    t_world_box = t_mean;
+  }
+  return inliers;
+}
+
+// ---- refinement ---------------------------------------------------------------------------------
+
+double reprojection_rms(const std::vector<TagObservation>& obs,
+                        const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                        const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& o : obs) {
+    const BoxTag* tag = layout.find(o.tag_id);
+    if (!o.inlier || tag == nullptr) continue;
+    const CameraModel& cam = cameras[static_cast<std::size_t>(o.camera)];
+    const auto corners = tag->corners_body();
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d pc = cam.T_camera_world * (R * corners[k] + t);
+      if (pc.z() <= 1e-9) return std::numeric_limits<double>::infinity();
+      const Eigen::Vector2d uv(cam.intrinsics.fx * pc.x() / pc.z() + cam.intrinsics.cx,
+                               cam.intrinsics.fy * pc.y() / pc.z() + cam.intrinsics.cy);
+      sum += (uv - o.corners_px[k]).squaredNorm();
+      ++n;
+    }
+  }
+  return n == 0 ? 0.0 : std::sqrt(sum / n);
+}
+
+double refine_box_pose(const std::vector<TagObservation>& obs,
+                       const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                       int iterations, Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box) {
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  Eigen::Matrix3d R = R_world_box;
+  Eigen::Vector3d t = t_world_box;
+  double rms = reprojection_rms(obs, cameras, layout, R, t);
+  const double rms0 = rms;
+  for (int it = 0; it < iterations; ++it) {
+    // Perturbation: R <- exp(δθ) R, t <- t + δt (world frame); x = [δt; δθ].
+    Matrix6d H = Matrix6d::Zero();
+    Vector6d g = Vector6d::Zero();
+    for (const auto& o : obs) {
+      const BoxTag* tag = layout.find(o.tag_id);
+      if (!o.inlier || tag == nullptr) continue;
+      const CameraModel& cam = cameras[static_cast<std::size_t>(o.camera)];
+      const Eigen::Matrix3d R_cw = cam.T_camera_world.linear();
+      const double fx = cam.intrinsics.fx, fy = cam.intrinsics.fy;
+      const auto corners = tag->corners_body();
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d rotated = R * corners[k];
+        const Eigen::Vector3d pc = cam.T_camera_world * (rotated + t);
+        if (pc.z() <= 1e-9) return rms0;
+        const double iz = 1.0 / pc.z();
+        const Eigen::Vector2d r(fx * pc.x() * iz + cam.intrinsics.cx - o.corners_px[k].x(),
+                                fy * pc.y() * iz + cam.intrinsics.cy - o.corners_px[k].y());
+        Eigen::Matrix<double, 2, 3> d_uv_d_pc;
+        d_uv_d_pc << fx * iz, 0, -fx * pc.x() * iz * iz, 0, fy * iz, -fy * pc.y() * iz * iz;
+        Eigen::Matrix<double, 2, 6> J;
+        J.leftCols<3>() = d_uv_d_pc * R_cw;
+        J.rightCols<3>() = -d_uv_d_pc * R_cw * model::skew(rotated);
+        H.noalias() += o.view_cos * J.transpose() * J;
+        g.noalias() += o.view_cos * J.transpose() * r;
+      }
+    }
+    H.diagonal().array() += 1e-9 * (1.0 + H.diagonal().array());  // keep it positive definite
+    const Vector6d dx = -H.ldlt().solve(g);
+    if (!dx.allFinite()) break;
+    const Eigen::Matrix3d R_new = exp_so3(dx.tail<3>()) * R;
+    const Eigen::Vector3d t_new = t + dx.head<3>();
+    const double rms_new = reprojection_rms(obs, cameras, layout, R_new, t_new);
+    if (!(rms_new < rms)) break;
+    const bool converged = dx.norm() < 1e-10;
+    R = R_new;
+    t = t_new;
+    rms = rms_new;
+    if (converged) break;
+  }
+  if (rms < rms0) {
+    R_world_box = project_to_rotation(R);
+    t_world_box = t;
+  }
+  return std::min(rms, rms0);
+}
+
+// ---- BoxPoseEstimator ---------------------------------------------------------------------------
+
+BoxPoseEstimator::BoxPoseEstimator(BoxTagLayout layout, std::vector<CameraModel> cameras,
+                                   const BoxEstimatorSettings& settings)
+    : layout_(std::move(layout)),
+      cameras_(std::move(cameras)),
+      settings_(settings),
+      detector_(settings.detector),
+      detections_(cameras_.size()) {
+  settings_.validate();
+  require(!cameras_.empty(), "cameras: expected at least one camera");
+  require(!layout_.tags().empty(), "layout: expected at least one tag");
+  for (std::size_t i = 0; i < cameras_.size(); ++i) {
+    try {
+      cameras_[i].validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("cameras[" + std::to_string(i) + "]: " + e.what());
+    }
+  }
+}
+
+BoxPoseEstimate BoxPoseEstimator::estimate(const std::vector<ImageView>& images,
+                                           double timestamp_s) {
+  BoxPoseEstimate out;
+  estimate(images.data(), images.size(), timestamp_s, out);
+  return out;
+}
+
+void BoxPoseEstimator::estimate(const ImageView* images, std::size_t count, double timestamp_s,
+                                BoxPoseEstimate& out) {
+  require(count == cameras_.size(), "images: expected one image per camera (" +
+                                        std::to_string(cameras_.size()) + "), got " +
+                                        std::to_string(count));
+  for (std::size_t c = 0; c < count; ++c) {
+    images[c].validate(("images[" + std::to_string(c) + "]").c_str());
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  out = BoxPoseEstimate{};
+  out.timestamp_s = timestamp_s;
+  observations_.clear();
+
+  // Stage 1: detections -> per-tag box poses.
+  double detect_s = 0.0;
+  for (std::size_t c = 0; c < count; ++c) {
+    const auto td = std::chrono::steady_clock::now();
+    detector_.detect(images[c], detections_[c]);
+    detect_s += seconds_since(td);
+    const CameraModel& cam = cameras_[c];
+    const Eigen::Isometry3d T_world_camera = cam.T_camera_world.inverse();
+    for (const TagDetection& det : detections_[c]) {
+      const BoxTag* tag = layout_.find(det.id);
+      if (tag == nullptr) continue;
+      std::array<Eigen::Matrix3d, 2> R_ct;
+      std::array<Eigen::Vector3d, 2> t_ct;
+      std::array<double, 2> rms{};
+      const int n = estimate_tag_pose_candidates(cam.intrinsics, tag->size_m, det, R_ct, t_ct, rms);
+      if (n == 0) continue;
+      TagObservation o;
+      o.camera = static_cast<int>(c);
+      o.tag_id = det.id;
+      o.corners_px = det.corners_px;
+      o.area_px2 = det.area_px2;
+      // Outward normal = −tag z; the ray from the tag to the camera = −t.
+      const Eigen::Vector3d normal_cam = -R_ct[0].col(2);
+      o.view_cos = normal_cam.dot(-t_ct[0].normalized());
+      if (o.view_cos < settings_.fusion.min_view_cos) continue;
+      o.weight = o.area_px2 * o.view_cos;
+      // T_world_box = T_world_camera · T_camera_tag · T_tag_body.
+      const Eigen::Matrix3d R_bt = tag->R_body_tag();
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Matrix3d R_wt = T_world_camera.linear() * R_ct[k];
+        const Eigen::Vector3d t_wt = T_world_camera * t_ct[k];
+        const Eigen::Matrix3d R_wb = R_wt * R_bt.transpose();
+        const Eigen::Vector3d t_wb = t_wt - R_wb * tag->center_body;
+        if (k == 0) {
+          o.R_world_box = R_wb;
+          o.t_world_box = t_wb;
+        } else {
+          o.has_alternative = true;
+          o.R_world_box_alt = R_wb;
+          o.t_world_box_alt = t_wb;
+        }
+      }
+      observations_.push_back(o);
+    }
+  }
+  out.detect_time_s = detect_s;
+
+  // Stage 2 and 3.
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  const int inliers = fuse_box_poses(observations_, settings_.fusion, R, t);
+  if (inliers > 0) {
+    out.reprojection_rms_px =
+        settings_.fusion.refine
+            ? refine_box_pose(observations_, cameras_, layout_, settings_.fusion.refine_iterations,
+                              R, t)
+            : reprojection_rms(observations_, cameras_, layout_, R, t);
+    std::vector<bool> seen(cameras_.size(), false);
+    for (const auto& o : observations_) {
+      if (o.inlier) {
+        ++out.tags_used;
+        seen[static_cast<std::size_t>(o.camera)] = true;
+      } else {
+        ++out.tags_rejected;
+      }
+    }
+    out.cameras_used = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+    out.position_world = t;
+    out.quaternion_xyzw = model::quaternion_from_rotation(R);
+    out.euler_rpy = model::euler_from_rotation(R);
+    out.valid = out.reprojection_rms_px <= settings_.fusion.max_reprojection_rms_px;
+  } else {
+    out.tags_rejected = static_cast<int>(observations_.size());
+  }
+  out.total_time_s = seconds_since(t0);
+}
+
+}  // namespace pivot::vision

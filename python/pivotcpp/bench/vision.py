@@ -1,0 +1,170 @@
+"""``pivotcpp bench vision``: the box pose from the plant's cameras against its ground truth.
+
+Walks the box in the hands plant under the C++ controller (lockstep, the qs policy, two steps),
+renders the three fixed cameras every few ticks (TinyRenderer, 640×480), estimates the box's pose
+from each frame set (``pivotcpp.vision.BoxPoseEstimator``: tag36h11 detection, per-tag IPPE,
+fusion, joint refinement) and compares it with ``plant.measure()``. Reports the Euler error (the
+largest of |Δroll|, |Δpitch|, |Δyaw| of a frame set, degrees), the rotation angle and position
+errors, and the detection time per 640×480 image. A benchmark, not a test: timings depend on the
+machine (docs/vision.md).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import vision
+from .._core import graph, runtime
+from ..config import load_config
+from ..sim import HandsPlant, face_tags
+
+WIDTH, HEIGHT = 640, 480
+TARGETS = {"error_deg_p50": 0.5, "error_deg_p99": 1.5, "detect_ms_p50": 5.0}
+
+
+def euler_error_deg(estimate, truth) -> np.ndarray:
+    """|Δ[roll, pitch, yaw]| in degrees, each wrapped to [0, 180]."""
+    d = np.asarray(estimate, float) - np.asarray(truth, float)
+    return np.degrees(np.abs((d + math.pi) % (2 * math.pi) - math.pi))
+
+
+def quaternion_angle_deg(a, b) -> float:
+    """Angle of the rotation between two quaternions (x, y, z, w), degrees."""
+    dot = abs(float(np.dot(np.asarray(a, float), np.asarray(b, float))))
+    dot /= float(np.linalg.norm(a) * np.linalg.norm(b))
+    return math.degrees(2.0 * math.acos(min(1.0, dot)))
+
+
+def walk_frames(frames: int = 60, every: int = 8, steps: int = 2, settings=None, progress=None):
+    """Yields (time, images, truth) for up to ``frames`` frame sets of a walk, one every ``every``
+    control ticks; truth is ``plant.measure()``. Ends early when the walk is done."""
+    from ..experiments.driver import controller_settings  # the experiments pull in plotting
+
+    cfg = load_config()
+    with HandsPlant(cfg) as plant:
+        s = plant.reset()
+        ctrl = runtime.Controller(controller_settings(cfg, "qs"))
+        ctrl.start(s, graph.WalkTarget(int(steps), 0.0))
+        names = list(plant.camera_views())
+        tick = produced = 0
+        while produced < frames:
+            if tick % every == 0:
+                images = [plant.render(WIDTH, HEIGHT, n) for n in names]
+                yield float(s["t"]), images, plant.measure()
+                produced += 1
+                if progress is not None:
+                    progress(produced, frames)
+            c = ctrl.tick(s)
+            if c["done"]:
+                break
+            s = plant.step(c)
+            tick += 1
+
+
+def _stats(values) -> dict:
+    v = np.asarray(values, float)
+    if v.size == 0:
+        return {"p50": float("nan"), "p99": float("nan"), "max": float("nan")}
+    return {"p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99)),
+            "max": float(v.max())}
+
+
+def run(frames: int = 60, every: int = 8, decimate: float | None = None, progress=None) -> dict:
+    """Renders and estimates ``frames`` frame sets; returns the JSON document."""
+    cfg = load_config()
+    with HandsPlant(cfg) as plant:
+        plant.reset()
+        cameras = vision.plant_cameras(plant, WIDTH, HEIGHT)
+        tags = face_tags(plant.config.box_size)
+    settings = vision.estimator_settings(decimate=decimate)
+    estimator = vision.BoxPoseEstimator(vision.layout_from_face_tags(tags),
+                                        list(cameras.values()), settings)
+    euler_err, angle_err, pos_err, detect_ms, total_ms, tags_used = [], [], [], [], [], []
+    truth_euler = []
+    invalid = 0
+    render_s = 0.0
+    t_render = time.perf_counter()
+    for t, images, truth in walk_frames(frames, every, progress=progress):
+        render_s += time.perf_counter() - t_render
+        truth_euler.append(np.degrees(truth["box_euler"]))
+        e = estimator.estimate(images, t)
+        detect_ms.append(1e3 * e.detect_time_s / len(images))
+        total_ms.append(1e3 * e.total_time_s)
+        if not e.valid:
+            invalid += 1
+        else:
+            euler_err.append(float(euler_error_deg(e.euler, truth["box_euler"]).max()))
+            angle_err.append(quaternion_angle_deg(e.quaternion, truth["box_quaternion"]))
+            pos_err.append(1e3 * float(np.linalg.norm(e.position - truth["box_position"])))
+            tags_used.append(e.tags_used)
+        t_render = time.perf_counter()
+    n = len(detect_ms)
+    return {
+        "benchmark": "bench vision", "machine": platform.node(),
+        "python": platform.python_version(),
+        "settings": {"frames": n, "every_ticks": every, "image": [WIDTH, HEIGHT],
+                     "cameras": list(cameras), "decimate": settings.detector.decimate,
+                     "nthreads": settings.detector.nthreads, "policy": "qs", "steps": 2},
+        "error_deg": _stats(euler_err),
+        "rotation_error_deg": _stats(angle_err),
+        "position_error_mm": _stats(pos_err),
+        "detect_ms": _stats(detect_ms),
+        "estimate_ms": _stats(total_ms),
+        "render_ms_per_image": 1e3 * render_s / max(1, n * len(cameras)),
+        "tags_used_mean": float(np.mean(tags_used)) if tags_used else 0.0,
+        "invalid_frames": invalid,
+        # How much the walk moved the box: the range of the true roll, pitch, yaw (deg).
+        "truth_euler_range_deg": (np.ptp(truth_euler, axis=0).tolist() if truth_euler
+                                  else [0.0, 0.0, 0.0]),
+        "targets": TARGETS,
+    }
+
+
+def markdown_table(doc: dict) -> str:
+    rows = [("Euler error (largest of Δroll, Δpitch, Δyaw), deg", doc["error_deg"], "{:.3f}"),
+            ("rotation angle error, deg", doc["rotation_error_deg"], "{:.3f}"),
+            ("position error, mm", doc["position_error_mm"], "{:.2f}"),
+            ("detection per 640×480 image, ms", doc["detect_ms"], "{:.2f}"),
+            ("estimate per frame set (3 images), ms", doc["estimate_ms"], "{:.2f}")]
+    lines = ["| quantity | p50 | p99 | max |", "|---|---|---|---|"]
+    for name, s, fmt in rows:
+        lines.append(f"| {name} | {fmt.format(s['p50'])} | {fmt.format(s['p99'])} "
+                     f"| {fmt.format(s['max'])} |")
+    st = doc["settings"]
+    lines.append("")
+    lines.append(f"{st['frames']} frame sets of a {st['steps']}-step {st['policy']} walk, one "
+                 f"every {st['every_ticks']} ticks; decimate {st['decimate']:g}, "
+                 f"{doc['invalid_frames']} invalid; {doc['tags_used_mean']:.1f} tags per set; "
+                 f"rendering {doc['render_ms_per_image']:.0f} ms per image.")
+    return "\n".join(lines)
+
+
+def _progress_printer():
+    def show(done: int, total: int) -> None:
+        end = "\n" if done >= total else "\r"
+        print(f"  frame sets {done}/{total}", end=end, flush=True)
+    return show
+
+
+def main(json_path: Path | None = None, out_dir: Path | None = None, frames: int = 60,
+         progress: bool = True) -> int:
+    doc = run(frames=frames, progress=_progress_printer() if progress else None)
+    if progress:
+        print()
+    table = markdown_table(doc)
+    print(table)
+    text = json.dumps(doc, indent=2) + "\n"
+    if json_path is not None:
+        Path(json_path).write_text(text)
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "bench_vision.json").write_text(text)
+        (out_dir / "bench_vision.md").write_text(table + "\n")
+    return 0
