@@ -1,7 +1,9 @@
 """PyBullet plants for the pivoting gait (the only part of pivotcpp that knows PyBullet).
 
 ``HandsPlant``: a table, the AprilTag-textured box and two force-driven balls standing in for the
-arms. See docs/plant.md.
+arms; ``Sda5fPlant`` (``pivotcpp.sim.sda5f``): the same walked by the robot's arms. Both apply the
+configured disturbances (a bottle, a push) and carry the configured camera set. See
+docs/plant.md.
 """
 
 from .camera import Camera, camera_views

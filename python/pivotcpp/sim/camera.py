@@ -51,15 +51,44 @@ class Camera:
         return (uvw[:2] / uvw[2]).T
 
 
-def camera_views(table_height: float = 0.8, look_at_xy=(0.0, 0.0)) -> dict:
-    """The fixed cameras in front of the table (at +x, looking back along −x at the box's start,
-    ``look_at_xy``): one centred (sees the +x face and the top) and one to each side (sees the
-    top and the ±y face at ~50° from its normal), 0.5 m above the table top."""
-    tx, ty = look_at_xy
-    target = (tx, ty, table_height + 0.1)
-    z = table_height + 0.5
-    return {
-        "front": Camera(eye=(tx + 1.1, ty, z), target=target),
-        "front_left": Camera(eye=(tx + 0.7, ty + 0.9, z), target=target),
-        "front_right": Camera(eye=(tx + 0.7, ty - 0.9, z), target=target),
-    }
+# The box's sides at its start pose: body direction (x, y) of each side's outward normal.
+_SIDES = {"front": (1.0, 0.0), "back": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
+# The two sides flanking each side, for the names of the side cameras.
+_FLANKS = {"front": ("left", "right"), "back": ("left", "right"), "left": ("front", "back"),
+           "right": ("front", "back")}
+
+
+def camera_views(table_height: float = 0.8, look_at_xy=(0.0, 0.0), *, side: str = "front",
+                 box_yaw_deg: float = 0.0, distance: float = 1.1, side_offset=(0.7, 0.9),
+                 elevation: float = 0.5, target_height: float = 0.1,
+                 fov_deg: float = 50.0) -> dict:
+    """Three fixed cameras on one ``side`` of the box's start pose (centre ``look_at_xy``, yaw
+    ``box_yaw_deg``; "front" is its +x, the walking direction, "back" −x, "left" +y, "right"
+    −y), all ``elevation`` above the table top, looking at ``target_height`` above it over the
+    box's start.
+
+    The camera named ``side`` stands ``distance`` out along the side's normal (it sees that face
+    and the top); the two others stand ``side_offset[0]`` out and ``side_offset[1]`` across, and
+    are named after the side they lean to: "front_left" (+y) and "front_right" (−y) for the
+    front and back sets ("back_left", ...), "left_front" (+x) and "left_back" (−x) for the left
+    and right ones. Each sees the top, the side's face and one flank at ~50° from its normal.
+    The defaults are the original set: at +x, 1.1 m out, 0.5 m above the table.
+    """
+    if side not in _SIDES:
+        raise ValueError(f"camera side must be one of {', '.join(_SIDES)}, got {side!r}")
+    yaw = np.radians(box_yaw_deg)
+    R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    centre = np.asarray(look_at_xy, float)
+    target = (float(centre[0]), float(centre[1]), table_height + target_height)
+    z = table_height + elevation
+
+    def camera(xy):
+        return Camera(eye=(float(xy[0]), float(xy[1]), z), target=target, fov_deg=fov_deg)
+
+    out = R @ np.asarray(_SIDES[side])
+    along, lateral = side_offset
+    views = {side: camera(centre + distance * out)}
+    for flank in _FLANKS[side]:
+        views[f"{side}_{flank}"] = camera(centre + along * out
+                                          + lateral * (R @ np.asarray(_SIDES[flank])))
+    return views

@@ -9,6 +9,14 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 TABLE_HEIGHT_M = 0.8  # api-contract.md: the table top is the plane z = 0.8 m
+CAMERA_SIDES = ("front", "back", "left", "right")  # the box's +x, -x, +y, -y at its start
+
+
+def config_key(f) -> str:
+    """The dotted configuration key of a PlantConfig field (a ``dataclasses.Field``): the name
+    with its first underscore made a dot (``disturbance_bottle_mass`` ↔
+    ``disturbance.bottle_mass``)."""
+    return f.name.replace("_", ".", 1)
 
 
 @dataclass(frozen=True)
@@ -54,6 +62,30 @@ class PlantConfig:
     sda5f_contact_stiffness: float = 3.0e4  # N/m, the ball's (rubber) contact
     sda5f_contact_damping: float = 300.0  # N s/m
     sda5f_effort_scale: float = 1.0  # motor force limits = URDF effort x this
+    # disturbance.bottle_* — a bottle set on the box's top at plant time t (mass 0: none)
+    disturbance_bottle_mass: float = 0.0  # kg
+    disturbance_bottle_t: float = 1.0  # s of plant time
+    disturbance_bottle_position: tuple = (0.0, 0.0)  # m, box x, y on the top
+    disturbance_bottle_radius: float = 0.04  # m, cylinder
+    disturbance_bottle_height: float = 0.15  # m
+    disturbance_bottle_friction: float = 0.6  # pair μ
+    disturbance_bottle_drop: float = 0.002  # m above the top
+    # disturbance.push_* — a force on the box for a while (force 0: none)
+    disturbance_push_force: float = 0.0  # N
+    disturbance_push_direction: tuple = (1.0, 0.0, 0.0)
+    disturbance_push_t: float = 1.0  # s of plant time
+    disturbance_push_duration: float = 0.1  # s
+    disturbance_push_point: tuple = (0.0, 0.0, 0.0)  # m, box frame (the CoM)
+    # camera.* — the fixed set of three cameras
+    camera_rate_hz: float = 30.0
+    camera_width: int = 640
+    camera_height: int = 480
+    camera_fov_deg: float = 50.0  # vertical
+    camera_side: str = "front"  # one of CAMERA_SIDES
+    camera_distance: float = 1.1  # m, centre camera to the look-at point, horizontally
+    camera_side_offset: tuple = (0.7, 0.9)  # m, side cameras: out along the side, across
+    camera_elevation: float = 0.5  # m, the eyes above the table top
+    camera_target_height: float = 0.1  # m, the look-at point above the table top
     # sim.*
     sim_dt: float = 0.001  # physics step, s
     sim_control_period_s: float = 0.01  # one plant.step(), a whole number of physics steps
@@ -72,8 +104,7 @@ class PlantConfig:
         ``sim.dt``, ...) from ``config``; ``overrides`` use the field names (``box_size=...``)."""
         values = {}
         for f in fields(cls):
-            section, key = f.name.split("_", 1)
-            value = _lookup(config or {}, section, key)
+            value = _lookup(config or {}, config_key(f))
             if value is not None:
                 values[f.name] = value
         values.update(overrides)
@@ -85,7 +116,7 @@ class PlantConfig:
     def __post_init__(self):
         for f in fields(self):
             value = getattr(self, f.name)
-            key = f.name.replace("_", ".", 1)
+            key = config_key(f)
             if isinstance(f.default, str):
                 if not isinstance(value, str):
                     raise ValueError(f"{key}: expected a string, got {value!r}")
@@ -107,21 +138,38 @@ class PlantConfig:
                 if not math.isfinite(number):
                     raise ValueError(f"{key}: expected a finite number, got {value!r}")
                 object.__setattr__(self, f.name, type(f.default)(number))
+        keys = {f.name: config_key(f) for f in fields(self)}
         positive = ("box_mass", "table_height", "hands_ball_radius", "hands_ball_mass",
                     "hands_ball_inertia", "sim_dt", "sim_control_period_s",
-                    "sim_solver_iterations", "hands_contact_tolerance")
+                    "sim_solver_iterations", "hands_contact_tolerance",
+                    "disturbance_bottle_radius", "disturbance_bottle_height",
+                    "disturbance_bottle_friction", "disturbance_push_duration",
+                    "camera_rate_hz", "camera_width", "camera_height", "camera_fov_deg",
+                    "camera_distance")
         for name in positive:
             if getattr(self, name) <= 0:
-                raise ValueError(f"{name.replace('_', '.', 1)}: must be > 0, "
-                                 f"got {getattr(self, name)}")
+                raise ValueError(f"{keys[name]}: must be > 0, got {getattr(self, name)}")
         non_negative = ("friction_table", "friction_hand", "hands_kp_tangential",
                         "hands_kd_tangential", "hands_kd_normal", "hands_kp_normal",
                         "hands_kp_orientation", "hands_kd_orientation", "sim_gravity",
-                        "sim_settle_steps")
+                        "sim_settle_steps", "disturbance_bottle_mass", "disturbance_bottle_t",
+                        "disturbance_bottle_drop", "disturbance_push_force",
+                        "disturbance_push_t")
         for name in non_negative:
             if getattr(self, name) < 0:
-                raise ValueError(f"{name.replace('_', '.', 1)}: must be >= 0, "
-                                 f"got {getattr(self, name)}")
+                raise ValueError(f"{keys[name]}: must be >= 0, got {getattr(self, name)}")
+        if not np.linalg.norm(self.disturbance_push_direction) > 1e-9:
+            raise ValueError(f"disturbance.push_direction: must be non-zero (it is normalised), "
+                             f"got {list(self.disturbance_push_direction)}")
+        if self.camera_side not in CAMERA_SIDES:
+            raise ValueError(f"camera.side: must be one of {', '.join(CAMERA_SIDES)}, got "
+                             f"{self.camera_side!r}")
+        if not 0 < self.camera_fov_deg < 180:
+            raise ValueError(f"camera.fov_deg: must be in (0, 180), got {self.camera_fov_deg}")
+        half_top = np.asarray(self.box_size[:2]) / 2
+        if np.any(np.abs(self.disturbance_bottle_position) > half_top):
+            raise ValueError(f"disturbance.bottle_position {list(self.disturbance_bottle_position)}"
+                             f" must be on the box's top (|x|, |y| <= {list(half_top)})")
         if min(self.box_size) <= 0 or min(self.table_size) <= 0:
             raise ValueError(f"box.size and table.size must be positive, got {self.box_size}, "
                              f"{self.table_size}")
@@ -134,12 +182,20 @@ class PlantConfig:
                              f"{self.box_size[0] / 2}), got {self.hands_contact_ahead}")
 
 
-def _lookup(config: Mapping, section: str, key: str):
-    """``config["section.key"]`` or ``config["section"]["key"]``, else None."""
-    flat = f"{section}.{key}"
-    if flat in config:
-        return config[flat]
-    sub = config.get(section) if isinstance(config, Mapping) else None
-    if isinstance(sub, Mapping) and key in sub:
-        return sub[key]
+def _lookup(config: Mapping, key: str):
+    """The value of the dotted ``key`` in ``config``, else None. Each dot may be a level of
+    nesting or part of a flat key: ``config["a.b.c"]``, ``config["a"]["b"]["c"]``,
+    ``config["a"]["b.c"]`` and ``config["a.b"]["c"]`` all work."""
+    if not isinstance(config, Mapping):
+        return None
+    if key in config:
+        return config[key]
+    parts = key.split(".")
+    for i in range(1, len(parts)):
+        head = ".".join(parts[:i])
+        sub = config.get(head)
+        if isinstance(sub, Mapping):
+            value = _lookup(sub, ".".join(parts[i:]))
+            if value is not None:
+                return value
     return None

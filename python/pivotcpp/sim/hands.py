@@ -16,6 +16,9 @@ rigid contact), and an orientation that turns with the box (a ball that keeps it
 rolls along the face and the pivot slips). Within a control period the targets move on with the
 commanded velocity: p*(τ) = p_cmd + v_cmd τ, q*(τ) = exp(ω* τ) q_cmd, ω* from successive
 quaternion commands.
+
+Disturbances (``disturbance.bottle_*``, ``disturbance.push_*``) and the camera set
+(``camera.*``) are the plant's too: see docs/plant.md, "Disturbances" and "Cameras".
 """
 
 from __future__ import annotations
@@ -45,6 +48,9 @@ _COMMAND_SHAPES = (("position", 3), ("velocity", 3), ("quaternion", 4), ("force"
                    ("normal", 3))
 _START_GAP_M = 1e-4  # the balls start this far outside the faces: touching, no force
 _VERTEX_MATCH_M = 5e-3  # a box–table contact point this close to a vertex belongs to it
+_TIME_EPS_S = 1e-9  # plant times add up control periods: compare with this slack
+_BOTTLE_ON_BOX_M = 5e-3  # the bottle's base this close to the top (or below its drop) is on it
+_BOTTLE_ON_BOX_DEG = 20.0  # ... and its axis within this of the box's z
 
 
 def box_vertices_body(size) -> np.ndarray:
@@ -76,7 +82,12 @@ class HandsPlant:
         self.box_id = self.table_id = -1
         self.ball_ids = {}
         self._t = 0.0
-        self._pushes = []  # [force (3), point (3) or None, physics steps left]
+        self._pushes = []  # [force (3), world point or None, physics steps left, body point]
+        self.bottle_id = -1
+        self.disturbances_applied: list[dict] = []
+        self._push_started = False
+        self._next_frame = 0  # index k of the next camera frame (due at k / camera.rate_hz)
+        self.last_frame_t = None  # plant time of the last render_cameras()
         self._built = False
 
     # ------------------------------------------------------------------ life cycle
@@ -112,6 +123,11 @@ class HandsPlant:
         self._build_world()
         self._t = 0.0
         self._pushes = []
+        self.bottle_id = -1
+        self.disturbances_applied = []
+        self._push_started = False
+        self._next_frame = 0
+        self.last_frame_t = None
         self._q_cmd_prev = {}
         hold = self._parse_command(self._settle_command())
         # Contacts appear only after a step (getContactPoints is empty right after
@@ -279,6 +295,7 @@ class HandsPlant:
         n_sub = self.config.substeps
         force_sum = {i: np.zeros(3) for i in HANDS}
         for k in range(n_sub):
+            self._scheduled_disturbances(self._t + k * self.config.sim_dt)
             self._physics_step(cmd, k * self.config.sim_dt, omega_ref)
             for i in HANDS:
                 force, touching = self._hand_contact(i)
@@ -288,20 +305,106 @@ class HandsPlant:
         self._t += n_sub * self.config.sim_dt
         return self._sensors()
 
-    def add_box_force(self, force_world, point_world=None, duration_s=None) -> None:
-        """Push the box with ``force_world`` (N) at ``point_world`` (default: its centre of mass)
-        during the next ``duration_s`` seconds (default: one control period)."""
+    def add_box_force(self, force_world, point_world=None, duration_s=None, *,
+                      point_body=None) -> None:
+        """Push the box with ``force_world`` (N) at ``point_world`` (fixed in the world) or
+        ``point_body`` (fixed on the box, box frame; default: its centre of mass) during the next
+        ``duration_s`` seconds (default: one control period), every physics step."""
         self._require_built()
         force = np.asarray(force_world, float)
-        point = None if point_world is None else np.asarray(point_world, float)
         if force.shape != (3,) or not np.all(np.isfinite(force)):
             raise ValueError(f"force_world: expected 3 finite numbers, got {force_world!r}")
-        if point is not None and (point.shape != (3,) or not np.all(np.isfinite(point))):
-            raise ValueError(f"point_world: expected 3 finite numbers, got {point_world!r}")
+        if point_world is not None and point_body is not None:
+            raise ValueError("give point_world or point_body, not both")
+        points = {}
+        for name, value in (("point_world", point_world), ("point_body", point_body)):
+            arr = None if value is None else np.asarray(value, float)
+            if arr is not None and (arr.shape != (3,) or not np.all(np.isfinite(arr))):
+                raise ValueError(f"{name}: expected 3 finite numbers, got {value!r}")
+            points[name] = arr
         duration = self.config.sim_control_period_s if duration_s is None else float(duration_s)
         if not duration > 0:
             raise ValueError(f"duration_s must be > 0, got {duration_s}")
-        self._pushes.append([force, point, max(1, int(round(duration / self.config.sim_dt)))])
+        self._pushes.append([force, points["point_world"],
+                             max(1, int(round(duration / self.config.sim_dt))),
+                             points["point_body"]])
+
+    # ------------------------------------------------------------------ disturbances
+    def _scheduled_disturbances(self, t_now: float) -> None:
+        """Start the configured bottle and push when their time has come (called before every
+        physics step of ``step()`` with that step's plant time)."""
+        cfg = self.config
+        if (cfg.disturbance_bottle_mass > 0 and self.bottle_id < 0
+                and t_now >= cfg.disturbance_bottle_t - _TIME_EPS_S):
+            self._spawn_bottle()
+            self.disturbances_applied.append({
+                "kind": "bottle", "t": round(t_now, 9), "mass_kg": cfg.disturbance_bottle_mass,
+                "position_body": list(cfg.disturbance_bottle_position),
+                "radius_m": cfg.disturbance_bottle_radius,
+                "height_m": cfg.disturbance_bottle_height})
+        if (cfg.disturbance_push_force > 0 and not self._push_started
+                and t_now >= cfg.disturbance_push_t - _TIME_EPS_S):
+            self._push_started = True
+            direction = np.asarray(cfg.disturbance_push_direction, float)
+            direction = direction / np.linalg.norm(direction)
+            steps = max(1, int(round(cfg.disturbance_push_duration / cfg.sim_dt)))
+            self.add_box_force(cfg.disturbance_push_force * direction,
+                               duration_s=steps * cfg.sim_dt,
+                               point_body=cfg.disturbance_push_point)
+            self.disturbances_applied.append({
+                "kind": "push", "t": round(t_now, 9), "force_n": cfg.disturbance_push_force,
+                "direction": direction.tolist(), "duration_s": steps * cfg.sim_dt,
+                "point_body": list(cfg.disturbance_push_point)})
+
+    def _spawn_bottle(self) -> None:
+        """A solid cylinder standing on the top at ``disturbance.bottle_position``, its base
+        ``disturbance.bottle_drop`` above the face, with the box's orientation and the box's
+        velocity at that point: it lands and rests by contact (never moved again)."""
+        c, cfg = self._client, self.config
+        r, h, m = (cfg.disturbance_bottle_radius, cfg.disturbance_bottle_height,
+                   cfg.disturbance_bottle_mass)
+        pos, quat, lin, ang = self._box_pose()
+        R = quat_to_matrix(quat)
+        bx, by = cfg.disturbance_bottle_position
+        centre = pos + R @ np.array([bx, by, cfg.box_size[2] / 2 + cfg.disturbance_bottle_drop
+                                     + h / 2])
+        self.bottle_id = p.createMultiBody(
+            m, p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c),
+            p.createVisualShape(p.GEOM_CYLINDER, radius=r, length=h,
+                                rgbaColor=[0.15, 0.55, 0.25, 1], physicsClientId=c),
+            basePosition=list(centre), baseOrientation=list(quat), physicsClientId=c)
+        # The box's coefficient is 1 (Bullet multiplies them): the bottle carries the pair value.
+        p.changeDynamics(self.bottle_id, -1, lateralFriction=cfg.disturbance_bottle_friction,
+                         spinningFriction=0.0, rollingFriction=0.0, restitution=0.0,
+                         linearDamping=0.0, angularDamping=0.0,
+                         localInertiaDiagonal=[m * (3 * r * r + h * h) / 12] * 2 + [m * r * r / 2],
+                         physicsClientId=c)
+        p.resetBaseVelocity(self.bottle_id, list(lin + np.cross(ang, centre - pos)), list(ang),
+                            physicsClientId=c)
+
+    def _bottle_truth(self, box_pos, R) -> dict:
+        """measure()'s bottle keys (None while there is no bottle)."""
+        out = {"bottle_present": self.bottle_id >= 0, "bottle_position": None,
+               "bottle_quaternion": None, "bottle_base_body": None, "bottle_on_box": None,
+               "bottle_in_contact": None}
+        if self.bottle_id < 0:
+            return out
+        c, cfg = self._client, self.config
+        pos, quat = p.getBasePositionAndOrientation(self.bottle_id, physicsClientId=c)
+        pos, quat = np.array(pos), np.array(quat)
+        axis = quat_to_matrix(quat)[:, 2]
+        base = R.T @ (pos - cfg.disturbance_bottle_height / 2 * axis - box_pos)
+        half = np.asarray(cfg.box_size) / 2
+        lean = math.degrees(math.acos(max(-1.0, min(1.0, float(axis @ R[:, 2])))))
+        on_box = bool(abs(base[0]) <= half[0] and abs(base[1]) <= half[1]
+                      and -_BOTTLE_ON_BOX_M <= base[2] - half[2]
+                      <= cfg.disturbance_bottle_drop + _BOTTLE_ON_BOX_M
+                      and lean <= _BOTTLE_ON_BOX_DEG)
+        touching = any(pt[8] <= cfg.hands_contact_tolerance for pt in p.getContactPoints(
+            bodyA=self.bottle_id, bodyB=self.box_id, physicsClientId=c))
+        out.update(bottle_position=pos, bottle_quaternion=quat, bottle_base_body=base,
+                   bottle_on_box=on_box, bottle_in_contact=bool(touching))
+        return out
 
     def _physics_step(self, cmd: dict, tau: float, omega_ref: dict) -> None:
         self._drive_hands(cmd, tau, omega_ref)
@@ -340,6 +443,9 @@ class HandsPlant:
             com = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)[0]
             for push in self._pushes:
                 point = com if push[1] is None else push[1]
+                if push[3] is not None:
+                    orn = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)[1]
+                    point = np.asarray(com) + quat_to_matrix(orn) @ push[3]
                 p.applyExternalForce(self.box_id, -1, push[0].tolist(), list(point),
                                      p.WORLD_FRAME, physicsClientId=c)
                 push[2] -= 1
@@ -419,26 +525,75 @@ class HandsPlant:
                "table_contact_other_points": other, "tilt_deg": tilt}
         for i in HANDS:
             out[f"hand{i}_in_contact"] = bool(self._hand_contact(i)[1])
+        out.update(self._bottle_truth(pos, R))
         return out
 
     # ------------------------------------------------------------------ pictures
     def camera_views(self) -> dict:
-        """The fixed cameras (name → Camera), looking at the box's start position."""
-        return camera_views(self.config.table_height, self.config.box_initial_position)
+        """The three fixed cameras of ``camera.*`` (name → Camera), looking at the box's start:
+        "<side>", "<side>_left", "<side>_right" (default side "front": "front", ...)."""
+        cfg = self.config
+        return camera_views(cfg.table_height, cfg.box_initial_position, side=cfg.camera_side,
+                            box_yaw_deg=cfg.box_initial_yaw_deg, distance=cfg.camera_distance,
+                            side_offset=cfg.camera_side_offset, elevation=cfg.camera_elevation,
+                            target_height=cfg.camera_target_height, fov_deg=cfg.camera_fov_deg)
 
-    def render(self, width: int = 640, height: int = 480, camera: str | Camera = "front"):
-        """(height, width, 3) uint8 RGB from a fixed camera, TinyRenderer (deterministic)."""
+    def _camera(self, camera) -> Camera:
+        if isinstance(camera, Camera):
+            return camera
+        views = self.camera_views()
+        if camera is None:
+            return views[self.config.camera_side]
+        if camera not in views:
+            raise ValueError(f"unknown camera {camera!r}; known: {sorted(views)}")
+        return views[camera]
+
+    def camera_intrinsics(self, camera: str | None = None) -> np.ndarray:
+        """3×3 K of ``camera``'s images at ``camera.width`` × ``camera.height``."""
+        return self._camera(camera).intrinsics(self.config.camera_width,
+                                               self.config.camera_height)
+
+    def camera_extrinsics(self, camera: str | None = None) -> np.ndarray:
+        """4×4 world → OpenCV camera frame (x right, y down, z forward) of ``camera``."""
+        return self._camera(camera).world_to_opencv()
+
+    def _camera_image(self, width, height, camera):
         self._require_built()
-        if not isinstance(camera, Camera):
-            views = self.camera_views()
-            if camera not in views:
-                raise ValueError(f"unknown camera {camera!r}; known: {sorted(views)}")
-            camera = views[camera]
-        _, _, rgba, _, _ = p.getCameraImage(
-            int(width), int(height), camera.view_matrix(),
-            camera.projection_matrix(width, height), renderer=p.ER_TINY_RENDERER,
-            physicsClientId=self._client)
-        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+        width = self.config.camera_width if width is None else int(width)
+        height = self.config.camera_height if height is None else int(height)
+        camera = self._camera(camera)
+        _, _, rgba, _, seg = p.getCameraImage(
+            width, height, camera.view_matrix(), camera.projection_matrix(width, height),
+            renderer=p.ER_TINY_RENDERER, physicsClientId=self._client)
+        return (np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4),
+                np.asarray(seg).reshape(height, width))
+
+    def render(self, width: int | None = None, height: int | None = None,
+               camera: str | Camera | None = None):
+        """(height, width, 3) uint8 RGB from a fixed camera (default: the centre one of the set,
+        at ``camera.width`` × ``camera.height``), TinyRenderer (deterministic)."""
+        return self._camera_image(width, height, camera)[0][:, :, :3].copy()
+
+    def segmentation(self, width: int | None = None, height: int | None = None,
+                     camera: str | Camera | None = None):
+        """(height, width) body id seen in each pixel (−1: nothing), same camera as render()."""
+        return self._camera_image(width, height, camera)[1].astype(int)
+
+    def frames_due(self, t: float | None = None) -> bool:
+        """Whether a camera frame is due at plant time ``t`` (default: now): frames are due at
+        k / ``camera.rate_hz``, k = 0, 1, ..., and a frame stays due until render_cameras()."""
+        t = self._t if t is None else float(t)
+        return t >= self._next_frame / self.config.camera_rate_hz - _TIME_EPS_S
+
+    def render_cameras(self) -> dict:
+        """{name: (H, W, 3) uint8} from the three cameras at ``camera.width`` × ``height``, of
+        the state now; every frame due so far is served (frames missed between two calls are
+        skipped, not queued)."""
+        images = {name: self.render(camera=cam) for name, cam in self.camera_views().items()}
+        self._next_frame = int(math.floor(self._t * self.config.camera_rate_hz
+                                          + _TIME_EPS_S)) + 1
+        self.last_frame_t = self._t
+        return images
 
     # ------------------------------------------------------------------ checks
     def _require_open(self):

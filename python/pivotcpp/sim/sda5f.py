@@ -262,7 +262,8 @@ class Sda5fPlant(HandsPlant):
         self._apply_joint_velocities()
         n_sub = self.config.substeps
         force_sum = {i: np.zeros(3) for i in HANDS}
-        for _ in range(n_sub):
+        for k in range(n_sub):
+            self._scheduled_disturbances(self._t + k * self.config.sim_dt)
             self._apply_pushes()
             p.stepSimulation(physicsClientId=self._client)
             for i in HANDS:
