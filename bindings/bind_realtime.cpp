@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "pivot/runtime/realtime_loop.hpp"
@@ -19,6 +20,7 @@ namespace pivot::bindings {
 
 namespace {
 using runtime::Command;
+using runtime::Controller;
 using runtime::ControllerLoop;
 using runtime::ControllerSettings;
 using runtime::LoopSettings;
@@ -122,6 +124,20 @@ void bind_realtime(py::module_& m) {
             return d;
           },
           "The newest command; 'fresh' says whether it is new since the last call")
+      .def("set_cost_weights", &ControllerLoop::set_cost_weights, py::arg("weights"),
+           "New J_path weights, applied by the thread before its next tick")
+      .def_property_readonly(
+          "controller",
+          [](ControllerLoop& self) -> Controller& {
+            if (self.loop().running()) {
+              throw std::runtime_error(
+                  "ControllerLoop.controller: the loop is running; stop() it first (the "
+                  "controller belongs to the thread while it runs)");
+            }
+            return self.controller();
+          },
+          py::return_value_policy::reference_internal,
+          "The controller (its walker: steps, mode switches); only while the loop is stopped")
       .def_property_readonly("running",
                              [](const ControllerLoop& self) { return self.loop().running(); })
       .def_property_readonly("failed",

@@ -35,6 +35,23 @@ py::dict timings_dict(const runtime::TickTimings& t) {
 }  // namespace
 
 void bind_runtime(py::module_& m) {
+  py::enum_<runtime::StateSource>(m, "StateSource", "Where the controller's box state comes from")
+      .value("plant", runtime::StateSource::kPlant)
+      .value("sensing", runtime::StateSource::kSensing);
+
+  py::class_<runtime::SensingSettings>(
+      m, "SensingSettings", "Sensing mode: the estimator's filters and the detection thresholds")
+      .def(py::init<>())
+      .def_readwrite("source", &runtime::SensingSettings::source)
+      .def_readwrite("vision_max_age_s", &runtime::SensingSettings::vision_max_age_s)
+      .def_readwrite("omega_filter_s", &runtime::SensingSettings::omega_filter_s)
+      .def_readwrite("force_filter_s", &runtime::SensingSettings::force_filter_s)
+      .def_readwrite("innovation_threshold_rad",
+                     &runtime::SensingSettings::innovation_threshold_rad)
+      .def_readwrite("force_residual_threshold_n",
+                     &runtime::SensingSettings::force_residual_threshold_n)
+      .def("validate", &runtime::SensingSettings::validate);
+
   py::class_<ArmSettings>(m, "ArmSettings",
                           "The arm layer: hand commands -> joint velocities by velocity IK")
       .def(py::init<>())
@@ -83,6 +100,7 @@ void bind_runtime(py::module_& m) {
       .def_readwrite("impedance", &ControllerSettings::impedance)
       .def_readwrite("period_s", &ControllerSettings::period_s)
       .def_readwrite("arms", &ControllerSettings::arms)
+      .def_readwrite("sensing", &ControllerSettings::sensing)
       .def("validate", &ControllerSettings::validate);
 
   py::class_<Controller>(m, "Controller",
@@ -114,6 +132,22 @@ void bind_runtime(py::module_& m) {
           "mpc", [](const Controller& self) -> const mpc::PivotMpc& { return self.mpc(); },
           py::return_value_policy::reference_internal)
       .def_property_readonly("has_arms", &Controller::has_arms)
+      .def_property_readonly("sensing", &Controller::sensing)
+      .def_property_readonly(
+          "estimate",
+          [](const Controller& self) {
+            py::dict d;
+            d["box_position"] = self.box_position();
+            d["box_quaternion"] = self.box_quaternion();
+            d["box_angular_velocity"] = self.box_angular_velocity();
+            const runtime::StateEstimator& e = self.estimator();
+            d["vision_fresh"] = e.vision_fresh();
+            d["vision_age_s"] = e.vision_age_s();
+            d["innovation_rad"] = e.innovation_rad();
+            d["force_residual_n"] = e.force_residual_n();
+            return d;
+          },
+          "The box state the last tick used (plant or estimate) and the estimator's evidence")
       .def_property_readonly(
           "last_timings", [](const Controller& self) { return timings_dict(self.last_timings()); },
           "Wall time of the last tick's parts, seconds: graph, mpc, impedance, ik, total")

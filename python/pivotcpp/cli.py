@@ -5,7 +5,7 @@
     (both: [--solvers NAME ...] [--no-progress])
     pivotcpp bench loop [--rates 500 1000] [--seconds S] [--json FILE] [--out DIR]
     pivotcpp run sim|exp1|walk [--config FILE] [--set KEY=VALUE]... [--plant hands] [--out DIR]
-                               [--seed N] [--gui] [--video PATH] [--no-progress]
+                               [--seed N] [--gui] [--video PATH] [--no-progress] [--realtime]
 
 Bad arguments (a bad configuration too) print one line and exit with status 2; `run` exits 1
 when a walk failed (result.json says why).
@@ -101,6 +101,31 @@ def build_parser() -> argparse.ArgumentParser:
     loop.add_argument("--json", type=Path, metavar="FILE", help="write the results as JSON here")
     loop.add_argument("--out", type=Path, metavar="DIR",
                       help="write bench_loop.json and bench_loop.md into this directory")
+    tick = kinds.add_parser(
+        "tick", help="the controller tick of closed-loop sda5f walks, by part",
+        description="Walks the box on the sda5f plant in lockstep (exp1: DS and QS, n_p = 10) "
+                    "and reports the C++ tick's wall time p50/p99/max, in total and by part "
+                    "(graph, mpc, impedance, ik), as timed inside the tick.")
+    tick.add_argument("--plant", choices=("sda5f", "hands"), default="sda5f",
+                      help="plant to walk (default sda5f: the tick includes the arms' IK)")
+    tick.add_argument("--repeats", type=_positive_int, default=2,
+                      help="walks per gait mode (default 2)")
+    tick.add_argument("--json", type=Path, metavar="FILE", help="write the results as JSON here")
+    tick.add_argument("--out", type=Path, metavar="DIR",
+                      help="write bench_tick.json and bench_tick.md into this directory")
+    tick.add_argument("--no-progress", action="store_true", help="no progress bar")
+    vision = kinds.add_parser(
+        "vision", help="AprilTag box pose from rendered frames of a walk",
+        description="Walks the box in the hands plant (exp1 QS), renders the three cameras, "
+                    "estimates the box's pose with pivotcpp.vision and reports the Euler-angle "
+                    "error against the plant's truth and the detection time per frame.")
+    vision.add_argument("--frames", type=_positive_int, default=60,
+                        help="frame sets (three images each) to estimate (default 60)")
+    vision.add_argument("--json", type=Path, metavar="FILE",
+                        help="write the results as JSON here")
+    vision.add_argument("--out", type=Path, metavar="DIR",
+                        help="write bench_vision.json and bench_vision.md into this directory")
+    vision.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_run(commands)
     return parser
 
@@ -145,6 +170,10 @@ def _add_run(commands) -> None:
                      help="write the run seen from a fixed camera: MP4 with ffmpeg, else GIF "
                           "(one file per run, <stem>_<run> when a scenario has several)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--realtime", action="store_true",
+                     help="run the plant at wall-clock pace against the controller in its "
+                          "fixed-rate C++ thread instead of lockstep; result.json adds the "
+                          "timing (docs/realtime.md)")
 
 
 def _run(args) -> int:
@@ -172,7 +201,8 @@ def _run(args) -> int:
                              f"({exc.strerror})") from None
     try:
         result = run_scenario(args.scenario, config, plant=args.plant, out_dir=out,
-                              progress=not args.no_progress, video=args.video)
+                              progress=not args.no_progress, video=args.video,
+                              realtime=args.realtime)
     except DriverMissing as exc:
         raise UsageError(str(exc)) from None
     print(result.summary)
@@ -193,6 +223,16 @@ def _bench(args) -> int:
     from . import bench
 
     _check_outputs(args)
+    if args.kind == "vision":
+        from .bench import vision
+
+        return vision.main(args.json, args.out, frames=args.frames,
+                           progress=not args.no_progress)
+    if args.kind == "tick":
+        from .bench import tick
+
+        return tick.main(args.json, args.out, plant=args.plant, repeats=args.repeats,
+                         progress=not args.no_progress)
     if args.kind == "loop":
         from .bench import loop
 

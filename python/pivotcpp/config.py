@@ -140,6 +140,46 @@ SCHEMA: dict[str, Key] = {
                                      "walk starts (the hands' first squeeze)", "s", ge=0.0),
     "disturbance.force_thr_n": Key("float", "a hand-force jump between samples of at least "
                                    "this is a disturbance", "N", gt=0.0),
+    "disturbance.bottle_mass": Key("float", "plant: mass of a bottle set on the box's top at "
+                                   "disturbance.bottle_t; 0: no bottle", "kg", ge=0.0),
+    "disturbance.bottle_t": Key("float", "plant: when the bottle appears (plant time, from the "
+                                "start of the walk)", "s", ge=0.0),
+    "disturbance.bottle_position": Key("vec2", "plant: where the bottle stands, box body x, y "
+                                       "on the top (0, 0: the top's centre)", "m"),
+    "disturbance.bottle_radius": Key("float", "plant: radius of the bottle (a solid cylinder)",
+                                     "m", gt=0.0),
+    "disturbance.bottle_height": Key("float", "plant: height of the bottle (it tips at a tilt "
+                                     "of atan(2 radius / height))", "m", gt=0.0),
+    "disturbance.bottle_friction": Key("float", "plant: bottle-box friction coefficient (it "
+                                       "slides at a tilt of atan(friction))", gt=0.0, le=2.0),
+    "disturbance.bottle_drop": Key("float", "plant: the bottle appears this far above the top "
+                                   "and lands by physics", "m", ge=0.0, le=0.05),
+    "disturbance.push_force": Key("float", "plant: magnitude of a push on the box from "
+                                  "disturbance.push_t; 0: no push", "N", ge=0.0),
+    "disturbance.push_direction": Key("vec3", "plant: direction of the push, world (normalised;"
+                                      " not all zero)"),
+    "disturbance.push_t": Key("float", "plant: when the push starts (plant time)", "s",
+                              ge=0.0),
+    "disturbance.push_duration": Key("float", "plant: how long the push lasts (every physics "
+                                     "step)", "s", gt=0.0),
+    "disturbance.push_point": Key("vec3", "plant: where the push acts, box body frame (0: the "
+                                  "centre of mass)", "m"),
+    "camera.rate_hz": Key("float", "frame rate of the plant's cameras (frames at multiples of "
+                          "1/rate)", "1/s", gt=0.0, le=240.0),
+    "camera.width": Key("int", "camera image width", "px", ge=16, le=4096),
+    "camera.height": Key("int", "camera image height", "px", ge=16, le=4096),
+    "camera.fov_deg": Key("float", "vertical field of view of the cameras", "deg", gt=0.0,
+                          lt=180.0),
+    "camera.side": Key("str", "side of the box (at its start pose) the three cameras stand on; "
+                       "front: its +x, the walking direction",
+                       choices=("front", "back", "left", "right")),
+    "camera.distance": Key("float", "horizontal distance of the centre camera from the box's "
+                           "start", "m", gt=0.0),
+    "camera.side_offset": Key("vec2", "the two side cameras: out along the side's normal and "
+                              "across it, from the box's start", "m"),
+    "camera.elevation": Key("float", "height of the cameras above the table top", "m"),
+    "camera.target_height": Key("float", "height of the cameras' look-at point (above the box's "
+                                "start) over the table top", "m"),
     "mpc.horizon": Key("int", "prediction steps n_p", ge=1, le=200),
     "mpc.period_s": Key("float", "prediction period T", "s", gt=0.0),
     "mpc.alpha": Key("float", "weight of the state error (the paper's alpha)", gt=0.0),
@@ -195,6 +235,8 @@ SCHEMA: dict[str, Key] = {
                                    gt=0.0),
     "sda5f.contact_damping": Key("float", "ball contact damping", "N s/m", gt=0.0),
     "sda5f.effort_scale": Key("float", "motor force limits = URDF effort x this", gt=0.0),
+    "realtime.period_s": Key("float", "--realtime: the controller thread's period (the plant "
+                             "still steps every sim.control_period_s)", "s", gt=0.0, le=0.1),
     "sim.dt": Key("float", "physics step", "s", gt=0.0, le=0.01),
     "sim.control_period_s": Key("float", "controller tick period (a multiple of sim.dt)", "s",
                                 gt=0.0),

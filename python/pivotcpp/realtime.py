@@ -102,6 +102,22 @@ class RealtimeController:
     def ticks(self) -> int:
         return self._loop.ticks
 
+    def set_cost_weights(self, weights) -> None:
+        """New J_path weights (``graph.CostWeights``), applied by the thread before its next
+        tick: the one change to the walk that may be made while it runs."""
+        self._loop.set_cost_weights(weights)
+
+    @property
+    def controller(self):
+        """The thread's ``runtime.Controller`` (its walker: steps, mode switches). Only while
+        the thread is stopped: RuntimeError while it runs."""
+        return self._loop.controller
+
+    @property
+    def stale_sensor_ticks(self) -> int:
+        """Ticks that found no new sensor snapshot (they reused the previous one)."""
+        return self._loop.stale_sensor_ticks
+
 
 @atexit.register
 def _stop_forgotten_loops() -> None:

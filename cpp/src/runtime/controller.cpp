@@ -49,6 +49,27 @@ const char* to_string(TickStatus status) noexcept {
   return "unknown";
 }
 
+const char* to_string(StateSource source) noexcept {
+  return source == StateSource::kSensing ? "sensing" : "plant";
+}
+
+void SensingSettings::validate() const {
+  const auto check = [](bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument("pivot::runtime::SensingSettings: " + what);
+  };
+  check(std::isfinite(vision_max_age_s) && vision_max_age_s > 0.0,
+        "vision_max_age_s must be > 0, got " + std::to_string(vision_max_age_s));
+  check(std::isfinite(omega_filter_s) && omega_filter_s >= 0.0,
+        "omega_filter_s must be >= 0, got " + std::to_string(omega_filter_s));
+  check(std::isfinite(force_filter_s) && force_filter_s >= 0.0,
+        "force_filter_s must be >= 0, got " + std::to_string(force_filter_s));
+  check(std::isfinite(innovation_threshold_rad) && innovation_threshold_rad > 0.0,
+        "innovation_threshold_rad must be > 0, got " + std::to_string(innovation_threshold_rad));
+  check(std::isfinite(force_residual_threshold_n) && force_residual_threshold_n > 0.0,
+        "force_residual_threshold_n must be > 0, got " +
+            std::to_string(force_residual_threshold_n));
+}
+
 void ArmSettings::validate() const {
   if (!enabled) return;
   require_arm(!urdf_path.empty(), "urdf_path is empty; set it to the robot's URDF file");
@@ -100,6 +121,21 @@ void ControllerSettings::validate() const {
   graph.validate();
   impedance.validate();
   arms.validate();
+  sensing.validate();
+}
+
+static EstimatorSettings estimator_settings(const ControllerSettings& s) {
+  EstimatorSettings e;
+  e.ball_radius_m = s.ball_radius_m;
+  const double half_y = s.box_size_m.y() / 2.0;
+  e.contact_body[0] = {s.contact_ahead_m, -half_y, s.contact_height_m};
+  e.contact_body[1] = {s.contact_ahead_m, half_y, s.contact_height_m};
+  e.normal_body[0] = Eigen::Vector3d::UnitY();
+  e.normal_body[1] = -Eigen::Vector3d::UnitY();
+  e.vision_max_age_s = s.sensing.vision_max_age_s;
+  e.omega_filter_s = s.sensing.omega_filter_s;
+  e.force_filter_s = s.sensing.force_filter_s;
+  return e;
 }
 
 static const ControllerSettings& validated(const ControllerSettings& s) {
@@ -114,7 +150,8 @@ Controller::Controller(const ControllerSettings& settings)
       mpc_(body_, settings.mpc),
       walker_(graph::GaitGraph(settings.graph)),
       impedance_{control::Impedance(settings.impedance), control::Impedance(settings.impedance)},
-      x_ref_(6, settings.mpc.horizon) {
+      x_ref_(6, settings.mpc.horizon),
+      estimator_(estimator_settings(settings)) {
   const double half_y = settings.box_size_m.y() / 2.0;
   contact_[0].point_body = {settings.contact_ahead_m, -half_y, settings.contact_height_m};
   contact_[0].inward_normal_body = Eigen::Vector3d::UnitY();
@@ -156,14 +193,32 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   if (!sensors_finite(sensors)) {
     throw std::invalid_argument("pivot::runtime::Controller::start: NaN or Inf in the sensors");
   }
-  const Eigen::Vector3d euler = model::euler_from_quaternion(sensors.box_quaternion);
+  if (sensing()) {
+    Eigen::Matrix3d R_hand[2];
+    for (int i = 0; i < 2 && has_arms(); ++i) q_[i] = sensors.joint_position[i];
+    hand_rotations(sensors, R_hand);
+    if (!estimator_.start(sensors.t_s, sensors.vision, R_hand, sensors.hand_position)) {
+      throw std::invalid_argument(
+          "pivot::runtime::Controller::start: sensing mode needs a valid vision sample (the "
+          "cameras' box pose) and finite hand poses at the start");
+    }
+    box_position_ = estimator_.position();
+    box_quaternion_ = estimator_.quaternion();
+  } else {
+    box_position_ = sensors.box_position;
+    box_quaternion_ = sensors.box_quaternion.normalized();
+  }
+  box_omega_.setZero();
+  t_start_ = sensors.t_s;
+  vision_detecting_ = force_detecting_ = false;
+  const Eigen::Vector3d euler = model::euler_from_quaternion(box_quaternion_);
   if (std::abs(euler.x()) > 0.05 || std::abs(euler.y()) > 0.05) {
     throw std::invalid_argument(
         "pivot::runtime::Controller::start: the box must rest flat (|roll|, |pitch| < 0.05 rad), "
         "got roll " + std::to_string(euler.x()) + ", pitch " + std::to_string(euler.y()));
   }
   if (has_arms()) {
-    const Eigen::Matrix3d R_box = model::rotation_from_quaternion(sensors.box_quaternion);
+    const Eigen::Matrix3d R_box = model::rotation_from_quaternion(box_quaternion_);
     for (int i = 0; i < 2; ++i) {
       Eigen::Isometry3d T;
       q_[i] = sensors.joint_position[i];
@@ -171,21 +226,28 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
       grasp_[i] = R_box.transpose() * base_rotation_ * T.linear();
     }
   }
-  walker_.start(sensors.t_s, sensors.box_position, euler.z(), target);
+  walker_.start(sensors.t_s, box_position_, euler.z(), target);
   for (auto& imp : impedance_) imp.reset();
   for (auto& f : last_force_) f.setZero();
   last_command_ = Command{};
   last_command_.euler_reference = {0.0, 0.0, euler.z()};
-  last_command_.position_reference = sensors.box_position;
+  last_command_.position_reference = box_position_;
   anchor_vertex_ = -1;
   anchor_edge_ = -2;
   started_ = true;
 }
 
 bool Controller::sensors_finite(const Sensors& s) const noexcept {
-  bool ok = std::isfinite(s.t_s) && s.box_position.allFinite() && s.box_quaternion.allFinite() &&
-            s.box_quaternion.norm() > 1e-9 && s.box_linear_velocity.allFinite() &&
-            s.box_angular_velocity.allFinite();
+  bool ok = std::isfinite(s.t_s);
+  if (sensing()) {
+    for (int i = 0; i < 2 && !has_arms(); ++i) {
+      ok = ok && s.hand_quaternion[i].allFinite() && s.hand_quaternion[i].norm() > 1e-9;
+    }
+  } else {
+    ok = ok && s.box_position.allFinite() && s.box_quaternion.allFinite() &&
+         s.box_quaternion.norm() > 1e-9 && s.box_linear_velocity.allFinite() &&
+         s.box_angular_velocity.allFinite();
+  }
   for (int i = 0; i < 2; ++i) {
     ok = ok && s.hand_position[i].allFinite() && s.hand_velocity[i].allFinite() &&
          s.hand_force[i].allFinite();
@@ -201,30 +263,43 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   const Clock::time_point t0 = Clock::now();
   if (!started_) {
     command = last_command_;
+    command.sensor_sequence = s.sequence;
     command.status = TickStatus::kNotStarted;
     return command.status;
   }
   if (!sensors_finite(s)) {
     command = last_command_;
+    command.sensor_sequence = s.sequence;
     command.status = TickStatus::kBadSensors;
     return command.status;
   }
 
-  // State estimate (ground truth in the lockstep plant): Ψ with yaw unwrapped near the
+  // State: the plant's box_* or the sensing estimator. Ψ with yaw unwrapped near the
   // reference, ω in the body frame.
-  const Eigen::Matrix3d R = model::rotation_from_quaternion(s.box_quaternion);
+  if (!estimate_state(s)) {
+    command = last_command_;
+    command.sensor_sequence = s.sequence;
+    command.status = TickStatus::kBadSensors;
+    return command.status;
+  }
+  const Eigen::Matrix3d R = model::rotation_from_quaternion(box_quaternion_);
   Eigen::Vector3d euler = model::euler_from_rotation(R);
   euler.z() = unwrap_near(euler.z(), last_command_.euler_reference.z());
 
   // Gait graph: disturbance check, node arrivals, the reference over the horizon.
-  walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
+  if (sensing()) {
+    walker_.update(s.t_s);
+    detect(s.t_s);
+  } else {
+    walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
+  }
   const graph::ReferenceSample ref = walker_.reference_at(s.t_s);
   walker_.sample_reference(s.t_s, settings_.mpc.period_s, x_ref_);
   const Clock::time_point t_graph = Clock::now();
 
   // MPC.
   x0_.head<3>() = euler;
-  x0_.tail<3>() = R.transpose() * s.box_angular_velocity;
+  x0_.tail<3>() = R.transpose() * box_omega_;
   const mpc::Status built = mpc_.update(x0_, x_ref_, walker_.pivot_vertex(), contact_[0],
                                         contact_[1], settings_.ball_radius_m);
   qp::Status qp_status = qp::Status::kBadInput;
@@ -249,7 +324,7 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   if (pivot != anchor_vertex_ || walker_.current_edge() != anchor_edge_) {
     anchor_vertex_ = pivot;
     anchor_edge_ = walker_.current_edge();
-    anchor_world_ = s.box_position + R * pivot_body;
+    anchor_world_ = box_position_ + R * pivot_body;
   }
   const Eigen::Vector3d box_target = anchor_world_ - R_ref * pivot_body;
   // Grip: raise both normal forces by the same amount until the smaller one reaches
@@ -280,7 +355,7 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     hand.position = target + offset;
     hand.velocity = omega_ref_world.cross(target - anchor_world_) +
                     tangent * impedance_[i].offset_rate();
-    hand.quaternion = s.box_quaternion.normalized();
+    hand.quaternion = box_quaternion_;
     hand.force = force;
     hand.normal = n;
   }
@@ -303,10 +378,58 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   command.position_reference = ref.box_position_world;
   command.qp_status = qp_status;
   command.qp_iterations = mpc_.qp_solver().iterations();
+  command.sensor_sequence = s.sequence;
   command.status = command.done ? TickStatus::kDone
                                 : (solved ? TickStatus::kOk : TickStatus::kQpNotSolved);
   last_command_ = command;
   return command.status;
+}
+
+void Controller::hand_rotations(const Sensors& s, Eigen::Matrix3d R[2]) noexcept {
+  for (int i = 0; i < 2; ++i) {
+    if (has_arms()) {
+      Eigen::Isometry3d T;
+      q_[i] = s.joint_position[i];
+      arm_[i]->fk(q_[i], T);
+      R[i] = base_rotation_ * T.linear();
+    } else {
+      R[i] = model::rotation_from_quaternion(s.hand_quaternion[i].normalized());
+    }
+  }
+}
+
+bool Controller::estimate_state(const Sensors& s) noexcept {
+  if (!sensing()) {
+    box_position_ = s.box_position;
+    box_quaternion_ = s.box_quaternion.normalized();
+    box_omega_ = s.box_angular_velocity;
+    return true;
+  }
+  Eigen::Matrix3d R_hand[2];
+  hand_rotations(s, R_hand);
+  const Eigen::Vector3d commanded[2] = {last_command_.hand[0].force, last_command_.hand[1].force};
+  if (!estimator_.update(s.t_s, s.vision, R_hand, s.hand_position, s.hand_force, commanded)) {
+    return false;
+  }
+  box_position_ = estimator_.position();
+  box_quaternion_ = estimator_.quaternion();
+  box_omega_ = estimator_.angular_velocity();
+  return true;
+}
+
+void Controller::detect(double t_s) noexcept {
+  if (!settings_.graph.detect_disturbances) return;
+  const bool armed = t_s >= t_start_ + settings_.graph.detection_start_delay_s;
+  const SensingSettings& d = settings_.sensing;
+  if (estimator_.new_vision()) {
+    const bool hit = armed && estimator_.innovation_rad() >= d.innovation_threshold_rad;
+    if (hit && !vision_detecting_) walker_.flag_disturbance(t_s, graph::Cause::kVision);
+    vision_detecting_ = hit;
+  }
+  const bool force_hit =
+      armed && std::abs(estimator_.force_residual_n()) >= d.force_residual_threshold_n;
+  if (force_hit && !force_detecting_) walker_.flag_disturbance(t_s, graph::Cause::kForce);
+  force_detecting_ = force_hit;
 }
 
 void Controller::arm_commands(const Sensors& s, Command& command) noexcept {
@@ -328,7 +451,7 @@ void Controller::arm_commands(const Sensors& s, Command& command) noexcept {
     const Eigen::Matrix3d R_target =
         model::rotation_from_quaternion(hand.quaternion) * grasp_[i];
     const Eigen::AngleAxisd error(R_target * R_hand.transpose());
-    const Eigen::Vector3d w = s.box_angular_velocity + a.orientation_gain * error.angle() *
+    const Eigen::Vector3d w = box_omega_ + a.orientation_gain * error.angle() *
                                                             error.axis();
     kinematics::Vector6d twist;
     twist.head<3>() = base_rotation_.transpose() * v;

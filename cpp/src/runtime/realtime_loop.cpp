@@ -228,6 +228,7 @@ void ControllerLoop::start(const Sensors& sensors, const graph::WalkTarget& targ
 void ControllerLoop::start() { loop_.start(); }
 
 void ControllerLoop::tick() noexcept {
+  if (weights_in_.read()) controller_.walker().set_cost_weights(weights_in_.read_buffer());
   if (!sensors_in_.read()) stale_sensor_ticks_.fetch_add(1, std::memory_order_relaxed);
   Command& command = commands_out_.write_buffer();
   controller_.tick(sensors_in_.read_buffer(), command);

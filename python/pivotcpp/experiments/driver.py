@@ -1,26 +1,33 @@
-"""The lockstep driver: steps a plant and the C++ controller tick by tick, and measures the walk
-in the plant (never from the controller's own belief).
+"""The drivers: step a plant against the C++ controller and measure the walk in the plant (never
+from the controller's own belief).
 
-``run_walk(config, plant_name, name, policy, progress, video) -> RunRecord`` is what the
-scenarios call (pivotcpp.experiments.scenarios). ``controller_settings(config, policy)`` maps
-the scenario config onto the C++ ControllerSettings; it is the one place where config keys meet
-the controller's fields.
+``run_walk(config, plant_name, name, policy, progress, video, realtime=False) -> RunRecord`` is
+what the scenarios call (pivotcpp.experiments.scenarios). Lockstep (the default): each control
+period ``command = ctrl.tick(sensors)``, then ``sensors = plant.step(command)``.
+``realtime=True`` (``pivotcpp run --realtime``, docs/realtime.md): the controller ticks in its
+fixed-rate C++ thread (pivotcpp.realtime) while the plant steps at wall-clock pace against the
+newest command; the record adds the timing (``RunRecord.realtime``).
+``controller_settings(config, policy)`` maps the scenario config onto the C++
+ControllerSettings; it is the one place where config keys meet the controller's fields.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import _core
+from ..realtime import RealtimeController
 from ..sim import HandsPlant
 from ..sim.sda5f import Sda5fPlant
 from .results import Footprint, ModeSwitch, RunRecord, Step
 
 graph = _core.graph
+model = _core.model
 runtime = _core.runtime
 
 RIGHT_FOOT, LEFT_FOOT = graph.RIGHT_FOOT_VERTEX, graph.LEFT_FOOT_VERTEX  # the hind feet
@@ -127,10 +134,26 @@ class _Series:
     tilt: list
     contact: list
 
+    def add(self, t: float, truth: Mapping, command: Mapping, sensors: Mapping) -> None:
+        """One sample: the plant's truth, the reference the command carried, the measured
+        hand forces."""
+        self.t.append(t)
+        self.euler.append(truth["box_euler"])
+        self.euler_ref.append(command["euler_reference"])
+        self.position.append(truth["box_position"])
+        self.force.append([sensors["hand1_force"], sensors["hand2_force"]])
+        self.vertices.append(truth["box_vertices"])
+        self.on_table.append(truth["vertex_on_table"])
+        self.tilt.append(truth["tilt_deg"])
+        self.contact.append(truth["hand1_in_contact"] and truth["hand2_in_contact"])
+
 
 def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
-             video=None) -> RunRecord:
-    """Walks the box once in the plant under the C++ controller and measures the outcome."""
+             video=None, realtime: bool = False) -> RunRecord:
+    """Walks the box once in the plant under the C++ controller and measures the outcome:
+    lockstep, or (realtime) against the controller's real-time thread (run_walk_realtime)."""
+    if realtime:
+        return run_walk_realtime(config, plant_name, name, policy, progress, video)
     schedule = sorted(config["graph.schedule"], key=lambda e: e["from_step"])
     distance = config["walk.distance"]
     target = graph.WalkTarget(int(config["walk.steps"]), float(distance or 0.0))
@@ -154,16 +177,7 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
                     walker.set_cost_weights(_weights(entry))
                     applied = k
             command = ctrl.tick(sensors)
-            truth = plant.measure()
-            series.t.append(t)
-            series.euler.append(truth["box_euler"])
-            series.euler_ref.append(command["euler_reference"])
-            series.position.append(truth["box_position"])
-            series.force.append([sensors["hand1_force"], sensors["hand2_force"]])
-            series.vertices.append(truth["box_vertices"])
-            series.on_table.append(truth["vertex_on_table"])
-            series.tilt.append(truth["tilt_deg"])
-            series.contact.append(truth["hand1_in_contact"] and truth["hand2_in_contact"])
+            series.add(t, plant.measure(), command, sensors)
             if video is not None and t >= next_frame:
                 video.add_frame(plant.render(video.width, video.height))
                 next_frame += 1.0 / video.fps
@@ -178,6 +192,126 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
             sensors = plant.step(command)
         final = plant.measure()
     return _measure(config, name, policy, walker, series, final, t0, t_done, timeout)
+
+
+def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
+                      video=None) -> RunRecord:
+    """Walks the box once with the plant at wall-clock pace against the controller ticking in its
+    fixed-rate C++ thread (pivotcpp.realtime.RealtimeController, every ``realtime.period_s``),
+    and measures the outcome in the plant as run_walk does.
+
+    Each control period k of the plant (``sim.control_period_s``): write the sensors, numbered k
+    (``sensors["sequence"]``), wait for the first command the thread computed from them
+    (``command["sensor_sequence"] == k``; after ``_ANSWER_PERIODS`` thread periods without one,
+    the newest command is used and counted in ``stale_commands``), step the plant with it, then
+    sleep until t_wall0 + (k + 1) period. A period whose work ends after its deadline is *late*
+    and the next one starts at once (no catch-up burst). graph.schedule's weights go to the
+    thread through its weights mailbox when the commands report the step reached. After the
+    thread has stopped, the record reads its controller's walker (steps, mode switches, causes).
+    RunRecord.realtime holds the timing."""
+    schedule = sorted(config["graph.schedule"], key=lambda e: e["from_step"])
+    distance = config["walk.distance"]
+    target = graph.WalkTarget(int(config["walk.steps"]), float(distance or 0.0))
+    timeout = float(config["walk.timeout_s"])
+    with make_plant(plant_name, config) as plant:
+        sensors = plant.reset()
+        arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
+        settings = controller_settings(config, policy, arms)
+        thread_period = float(config["realtime.period_s"])
+        settings.period_s = thread_period  # the impedance integrates over the thread's period
+        period = float(config["sim.control_period_s"])
+        t0 = float(sensors["t"])
+        # A walker planned from the same start, ticked by time only: the progress bar's estimate
+        # of the walk's length, nothing else.
+        planner = graph.Walker(graph.GaitGraph(settings.graph))
+        yaw0 = float(model.euler_from_quaternion(np.asarray(sensors["box_quaternion"], float))[2])
+        planner.start(t0, np.asarray(sensors["box_position"], float), yaw0, target)
+        series = _Series(*([] for _ in range(9)))
+        t_done = None
+        next_frame = 0.0
+        periods = late = stale = 0
+        applied = -1
+        work = []
+        thread_start = time.monotonic()
+        with RealtimeController(settings, thread_period, sensors=sensors, target=target) as rt:
+            t_wall0 = deadline = time.monotonic()
+            while True:
+                begun = time.monotonic()
+                t = float(sensors["t"]) - t0
+                sensors["sequence"] = periods + 1
+                rt.write_sensors(sensors)
+                command, answered = _answer(rt, periods + 1, thread_period)
+                stale += not answered
+                for k, entry in enumerate(schedule):
+                    if k > applied and int(command["steps_started"]) >= int(entry["from_step"]):
+                        rt.set_cost_weights(_weights(entry))
+                        applied = k
+                series.add(t, plant.measure(), command, sensors)
+                if video is not None and t >= next_frame:
+                    video.add_frame(plant.render(video.width, video.height))
+                    next_frame += 1.0 / video.fps
+                if command["done"] and t_done is None:
+                    t_done = t
+                if t_done is not None and t - t_done >= SETTLE_S:
+                    break
+                if t >= timeout:
+                    break
+                if progress is not None:
+                    planner.update(t + t0)
+                    progress(t, max(t, _planned_end(planner) - t0 + SETTLE_S))
+                sensors = plant.step(command)
+                periods += 1
+                deadline += period
+                now = time.monotonic()
+                work.append(now - begun)
+                if now < deadline:
+                    time.sleep(deadline - now)
+                else:  # late: count it and go on from now
+                    late += 1
+                    deadline = now
+            wall = time.monotonic() - t_wall0
+        thread_s = time.monotonic() - thread_start
+        stats = rt.stats()
+        stale_sensor_ticks = rt.stale_sensor_ticks
+        walker = rt.controller.walker  # the thread has stopped: its controller is ours again
+        final = plant.measure()
+        record = _measure(config, name, policy, walker, series, final, t0, t_done, timeout)
+    sim_s = float(sensors["t"]) - t0
+    work = np.asarray(work if work else [0.0])
+    record.realtime = {
+        "period_s": period, "thread_period_s": thread_period, "sim_s": sim_s, "wall_s": wall,
+        "real_time_factor": sim_s / wall if wall > 0 else 0.0,
+        "periods": periods, "late_periods": late, "stale_commands": stale,
+        "work_p50_s": float(np.percentile(work, 50)), "work_p99_s": float(np.percentile(work, 99)),
+        "work_max_s": float(work.max()), "thread_s": thread_s,
+        "ticks": int(stats["ticks"]), "overruns": int(stats["overruns"]),
+        "missed_deadlines": int(stats["missed_deadlines"]),
+        "stale_sensor_ticks": int(stale_sensor_ticks),
+        **{k: float(stats[k]) for k in ("jitter_p50_s", "jitter_p99_s", "jitter_max_s",
+                                        "cycle_p50_s", "cycle_p99_s")},
+        "cycle_max_s": float(stats["max_cycle_s"]),
+        "realtime_priority": bool(stats["realtime_priority"]), "os_note": str(stats["os_note"]),
+        "notes": []}
+    return record
+
+
+_ANSWER_PERIODS = 5  # thread periods the driver waits for the command answering its sensors
+
+
+def _answer(rt: RealtimeController, sequence: int, thread_period: float):
+    """(command, answered): the first command the thread computed from sensors number
+    ``sequence``, or (after _ANSWER_PERIODS thread periods, or if the thread stopped) the
+    newest one with answered False."""
+    give_up = time.monotonic() + _ANSWER_PERIODS * thread_period
+    while True:
+        command = rt.read_command()
+        if int(command["sensor_sequence"]) == sequence:
+            return command, True
+        if time.monotonic() > give_up or not rt.running:
+            if not rt.running:
+                rt.stop()  # re-raises the error the loop parked, if any
+            return command, False
+        time.sleep(thread_period / 10)
 
 
 def _planned_end(walker) -> float:

@@ -136,6 +136,9 @@ class RunRecord:
     box_position: np.ndarray
     hand_force: np.ndarray
     footprints: list[Footprint]
+    # --realtime runs (driver.run_walk_realtime): the run's timing, result.json's "realtime"
+    # object (docs/results-format.md); None for lockstep runs.
+    realtime: dict[str, Any] | None = None
 
     def __post_init__(self):
         self.t = np.asarray(self.t, float).reshape(-1)
@@ -165,6 +168,7 @@ class RunRecord:
             "max_support_slip_m": float(self.max_support_slip_m),
             "mode_switches": [m.to_json() for m in self.mode_switches],
             "disturbances": [d.to_json() for d in self.disturbances],
+            **({} if self.realtime is None else {"realtime": _realtime_json(self.realtime)}),
         }
 
     def series(self) -> dict[str, np.ndarray]:
@@ -178,6 +182,20 @@ class RunRecord:
 
 def _opt_float(x: float | None) -> float | None:
     return None if x is None else float(x)
+
+
+def _realtime_json(rt: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in rt.items():
+        if key in _REALTIME_COUNTS:
+            out[key] = int(value)
+        elif key in _REALTIME_SECONDS or key == "real_time_factor":
+            out[key] = float(value)
+        elif key == "notes":
+            out[key] = [str(n) for n in value]
+        else:
+            out[key] = value
+    return out
 
 
 def result_document(scenario: str, plant: str, config: Mapping[str, Any],
@@ -222,6 +240,14 @@ _RUN_KEYS = ("name", "gait_policy", "success", "failure", "duration_s", "steps",
              "max_support_slip_m", "mode_switches", "disturbances")
 _STEP_KEYS = ("mode", "pivot", "t_start", "t_end", "advance_m", "box_advance_m")
 _SWITCH_KEYS = ("t", "from", "to", "cause")
+# A --realtime run's "realtime" object (docs/results-format.md, "Realtime object").
+_REALTIME_COUNTS = ("periods", "late_periods", "stale_commands", "ticks", "overruns",
+                    "missed_deadlines", "stale_sensor_ticks")
+_REALTIME_SECONDS = ("period_s", "thread_period_s", "sim_s", "wall_s", "thread_s",
+                     "work_p50_s", "work_p99_s", "work_max_s", "jitter_p50_s", "jitter_p99_s",
+                     "jitter_max_s", "cycle_p50_s", "cycle_p99_s", "cycle_max_s")
+_REALTIME_KEYS = (*_REALTIME_SECONDS, "real_time_factor", *_REALTIME_COUNTS, "realtime_priority",
+                  "os_note", "notes")
 
 
 def _fail(path: str, message: str) -> ResultFormatError:
@@ -267,8 +293,36 @@ def _list(obj: Any, path: str) -> list:
     return obj
 
 
+def _count(obj: Any, path: str) -> None:
+    if isinstance(obj, bool) or not isinstance(obj, int) or obj < 0:
+        raise _fail(path, f"expected an integer >= 0, got {json.dumps(obj)}")
+
+
+def _validate_realtime(rt: Any, p: str) -> None:
+    _keys(rt, p, _REALTIME_KEYS)
+    for key in _REALTIME_SECONDS:
+        _num(rt[key], f"{p}.{key}", ge=0.0)
+    if not rt["period_s"] > 0:
+        raise _fail(f"{p}.period_s", f"must be > 0, got {rt['period_s']}")
+    _num(rt["real_time_factor"], f"{p}.real_time_factor", ge=0.0)
+    for key in _REALTIME_COUNTS:
+        _count(rt[key], f"{p}.{key}")
+    if rt["late_periods"] > rt["periods"]:
+        raise _fail(f"{p}.late_periods", f"{rt['late_periods']} is more than periods "
+                                         f"{rt['periods']}")
+    if not isinstance(rt["realtime_priority"], bool):
+        raise _fail(f"{p}.realtime_priority",
+                    f"expected true or false, got {json.dumps(rt['realtime_priority'])}")
+    if not isinstance(rt["os_note"], str):
+        raise _fail(f"{p}.os_note", f"expected a string, got {json.dumps(rt['os_note'])}")
+    for j, note in enumerate(_list(rt["notes"], f"{p}.notes")):
+        _text(note, f"{p}.notes[{j}]")
+
+
 def _validate_run(run: Any, p: str) -> None:
-    _keys(run, p, _RUN_KEYS)
+    _keys(run, p, _RUN_KEYS, ("realtime",))
+    if "realtime" in run:
+        _validate_realtime(run["realtime"], f"{p}.realtime")
     _text(run["name"], f"{p}.name")
     _choice(run["gait_policy"], f"{p}.gait_policy", GAIT_POLICIES)
     if not isinstance(run["success"], bool):

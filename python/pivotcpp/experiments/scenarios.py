@@ -11,11 +11,13 @@ A driver is ``run_walk(config, plant_name, name, policy, progress, video) -> Run
 (pivotcpp.experiments.driver): ``policy`` is "ds", "qs" or "graph" (config["walk.policy"] says
 the same), ``progress`` a ``Progress`` callable (experiments/progress.py), ``video`` a
 ``VideoWriter`` or None (experiments/video.py). Scenarios take any callable of that shape,
-which is how the tests run them without a plant.
+which is how the tests run them without a plant. ``run_scenario(..., realtime=True)`` calls the
+driver with ``realtime=True`` (``pivotcpp run --realtime``, docs/realtime.md).
 """
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,6 +101,8 @@ class _Session:
             self.files.append(written)
             if writer.note:
                 self.notes.append(writer.note)
+        if record.realtime is not None:
+            self.notes += [f"{name}: {note}" for note in record.realtime.get("notes", ())]
         if record.name != name or record.gait_policy != policy:
             raise RuntimeError(f"the driver returned run {record.name!r} ({record.gait_policy}) "
                                f"for {name!r} ({policy})")
@@ -108,6 +112,8 @@ class _Session:
                ) -> ScenarioResult:
         path = write_result(self.out_dir, self.scenario, self.plant, self.config, runs, table)
         files = [path, *(self.out_dir / f"{r.name}_series.npz" for r in runs), *self.files]
+        if any(r.realtime is not None for r in runs):
+            summary += "\n\n" + realtime_markdown(runs)
         return ScenarioResult(self.scenario, json.loads(path.read_text()), path, files,
                               summary, self.notes)
 
@@ -177,15 +183,44 @@ def run_walk_scenario(config: Config, *, plant: str = "hands", out_dir: str | Pa
     return s.finish([run], rows, summary_markdown(rows))
 
 
+def realtime_markdown(runs: list[RunRecord]) -> str:
+    """The timing of the --realtime runs (RunRecord.realtime), one row per run."""
+    lines = ["Real time (--realtime: the plant at wall-clock pace, the controller in its "
+             "thread):", "",
+             "| run | sim / wall (s) | real-time factor | late periods | stale commands "
+             "| thread ticks (thread s / period) | overruns | missed | jitter p50 / p99 / max (µs) "
+             "| tick p50 / p99 (µs) | scheduling |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        rt = r.realtime
+        if rt is None:
+            continue
+        us = {k: 1e6 * rt[k] for k in ("jitter_p50_s", "jitter_p99_s", "jitter_max_s",
+                                      "cycle_p50_s", "cycle_p99_s")}
+        lines.append(
+            f"| {r.name} | {rt['sim_s']:.2f} / {rt['wall_s']:.2f} | {rt['real_time_factor']:.3f} "
+            f"| {rt['late_periods']} of {rt['periods']} | {rt['stale_commands']} "
+            f"| {rt['ticks']} ({rt['thread_s'] / rt['period_s']:.0f}) "
+            f"| {rt['overruns']} | {rt['missed_deadlines']} "
+            f"| {us['jitter_p50_s']:.0f} / {us['jitter_p99_s']:.0f} / {us['jitter_max_s']:.0f} "
+            f"| {us['cycle_p50_s']:.0f} / {us['cycle_p99_s']:.0f} | {rt['os_note'] or '-'} |")
+    return "\n".join(lines)
+
+
 SCENARIOS: dict[str, Callable[..., ScenarioResult]] = {
     "sim": run_sim, "exp1": run_exp1, "walk": run_walk_scenario}
 
 
-def run_scenario(name: str, config: Config, **kwargs: Any) -> ScenarioResult:
+def run_scenario(name: str, config: Config, *, realtime: bool = False,
+                 **kwargs: Any) -> ScenarioResult:
     """SCENARIOS[name](config, **kwargs); config should come from
-    ``load_config(..., overlays=OVERLAYS[name])``."""
+    ``load_config(..., overlays=OVERLAYS[name])``. realtime: every walk runs with the plant at
+    wall-clock pace against the controller's real-time thread (the driver's ``realtime=True``)."""
     try:
         scenario = SCENARIOS[name]
     except KeyError:
         raise ValueError(f"unknown scenario {name!r} (have: {', '.join(SCENARIOS)})") from None
+    if realtime:
+        driver = kwargs.get("run_walk") or _default_driver()
+        kwargs["run_walk"] = functools.partial(driver, realtime=True)
     return scenario(config, **kwargs)

@@ -5,6 +5,7 @@
 // Deterministic; everything sized at construction; tick() allocates nothing and never throws.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -13,6 +14,7 @@
 #include "pivot/kinematics/arm_kinematics.hpp"
 #include "pivot/model/polyhedron.hpp"
 #include "pivot/mpc/pivot_mpc.hpp"
+#include "pivot/runtime/estimator.hpp"
 
 namespace pivot::runtime {
 
@@ -23,6 +25,10 @@ using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxArmJoints, 1
 /// What the plant measures each tick (world frame unless said otherwise).
 struct Sensors {
   double t_s = 0.0;
+  /// A number the caller may give each snapshot; the command computed from it carries it back
+  /// (Command::sensor_sequence), so a caller of the real-time thread knows which sensors a
+  /// command answers.
+  std::uint64_t sequence = 0;
   Eigen::Vector3d box_position{Eigen::Vector3d::Zero()};
   Eigen::Vector4d box_quaternion{0.0, 0.0, 0.0, 1.0};  ///< (x, y, z, w)
   Eigen::Vector3d box_linear_velocity{Eigen::Vector3d::Zero()};
@@ -35,6 +41,10 @@ struct Sensors {
   /// Joint positions (rad) of the arm serving each hand, shoulder first; used only when the
   /// controller drives arms (ControllerSettings::arms.enabled), empty otherwise.
   JointVector joint_position[2]{};
+  /// Sensing mode only (ControllerSettings::sensing): the newest camera estimate, and the hands'
+  /// orientations (robot kinematics; with arms they come from FK of joint_position instead).
+  VisionSample vision{};
+  Eigen::Vector4d hand_quaternion[2]{{0.0, 0.0, 0.0, 1.0}, {0.0, 0.0, 0.0, 1.0}};
 };
 
 /// What the controller asks of each hand.
@@ -71,6 +81,8 @@ struct Command {
   int qp_iterations = 0;
   /// Joint velocities (rad/s) for each arm, from IK of the hand commands; empty without arms.
   JointVector joint_velocity[2]{};
+  /// Sensors::sequence of the snapshot this command was computed from.
+  std::uint64_t sensor_sequence = 0;
 };
 
 /// The arm layer: turns the hand commands into joint velocities of two velocity-controlled arms
@@ -101,6 +113,30 @@ struct ArmSettings {
   void validate() const;
 };
 
+/// Where the controller's box state comes from.
+enum class StateSource {
+  kPlant = 0,  ///< Sensors::box_* (ground truth of a simulator, or an external estimator)
+  kSensing,    ///< StateEstimator: vision + hand kinematics + wrist forces; box_* ignored
+};
+const char* to_string(StateSource source) noexcept;  ///< "plant", "sensing"
+
+/// Sensing mode (issue 5): the estimator's filters and the disturbance detection on its
+/// evidence. A detection raises the walker's J_dst (re-plan; DS → QS):
+///   vision  at a new camera sample, the rotation the hands do not explain ≥ innovation
+///           threshold (a push turning the box in the grip or about the hands' line);
+///   force   |Σ f_z measured − Σ f_z commanded| (low-passed) ≥ force threshold (a load the
+///           model does not know, e.g. a bottle).
+/// Both only after graph.detection_start_delay_s; onsets only.
+struct SensingSettings {
+  StateSource source = StateSource::kPlant;
+  double vision_max_age_s = 0.25;
+  double omega_filter_s = 0.03;
+  double force_filter_s = 0.05;
+  double innovation_threshold_rad = 0.035;
+  double force_residual_threshold_n = 5.0;
+  void validate() const;  ///< throws std::invalid_argument naming the field
+};
+
 /// Wall time of the parts of the last tick, seconds (steady clock).
 struct TickTimings {
   double graph_s = 0.0;      ///< disturbance check, node arrivals, reference sampling
@@ -128,6 +164,8 @@ struct ControllerSettings {
   double period_s = 0.01;
   /// Optional arm layer (IK to joint velocities); off: hand commands only.
   ArmSettings arms{};
+  /// Where the box state comes from (default: the plant's box_* sensors).
+  SensingSettings sensing{};
 
   void validate() const;
 };
@@ -156,11 +194,21 @@ class Controller {
   /// Where the last tick spent its time.
   const TickTimings& last_timings() const noexcept { return timings_; }
   bool has_arms() const noexcept { return arm_[0] != nullptr; }
+  bool sensing() const noexcept { return settings_.sensing.source == StateSource::kSensing; }
+  /// The sensing-mode estimator (its state is meaningful only in sensing mode).
+  const StateEstimator& estimator() const noexcept { return estimator_; }
+  /// The box state the last tick used: position, orientation (x, y, z, w), world angular rate.
+  const Eigen::Vector3d& box_position() const noexcept { return box_position_; }
+  const Eigen::Vector4d& box_quaternion() const noexcept { return box_quaternion_; }
+  const Eigen::Vector3d& box_angular_velocity() const noexcept { return box_omega_; }
   /// The kinematics of the arm serving hand i (0 or 1); requires has_arms().
   const kinematics::ArmKinematics& arm(int i) const { return *arm_[i]; }
 
  private:
   bool sensors_finite(const Sensors& s) const noexcept;
+  void hand_rotations(const Sensors& s, Eigen::Matrix3d R[2]) noexcept;
+  bool estimate_state(const Sensors& s) noexcept;  // fills box_*_ (plant or sensing)
+  void detect(double t_s) noexcept;                // sensing-mode detection
   void arm_commands(const Sensors& s, Command& command) noexcept;
 
   ControllerSettings settings_;
@@ -184,6 +232,13 @@ class Controller {
   Eigen::Matrix3d grasp_[2]{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
   Eigen::VectorXd q_[2], qdot_[2];
   TickTimings timings_{};
+  // Box state of the tick (from the plant or the estimator).
+  StateEstimator estimator_;
+  Eigen::Vector3d box_position_{Eigen::Vector3d::Zero()};
+  Eigen::Vector4d box_quaternion_{0.0, 0.0, 0.0, 1.0};
+  Eigen::Vector3d box_omega_{Eigen::Vector3d::Zero()};
+  double t_start_ = 0.0;
+  bool vision_detecting_ = false, force_detecting_ = false;
 };
 
 }  // namespace pivot::runtime

@@ -143,6 +143,10 @@ class ControllerLoop {
   /// true if it is new since the last call.
   bool read_command(Command& command) noexcept { return commands_out_.read(command); }
 
+  /// New J_path weights for the walk, applied by the loop thread before its next tick (the
+  /// controller itself must not be touched while the loop runs).
+  void set_cost_weights(const graph::CostWeights& weights) noexcept { weights_in_.write(weights); }
+
   /// Ticks whose sensors were the same snapshot as the tick before (nothing new written).
   std::uint64_t stale_sensor_ticks() const noexcept {
     return stale_sensor_ticks_.load(std::memory_order_relaxed);
@@ -158,6 +162,7 @@ class ControllerLoop {
   Controller controller_;
   Mailbox<Sensors> sensors_in_;
   Mailbox<Command> commands_out_;
+  Mailbox<graph::CostWeights> weights_in_;
   std::atomic<std::uint64_t> stale_sensor_ticks_{0};
   RealtimeLoop loop_;  // last: its thread stops before the members it uses are destroyed
 };

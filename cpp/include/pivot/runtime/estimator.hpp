@@ -1,0 +1,103 @@
+#pragma once
+// pivot::runtime::StateEstimator — the box's state from sensing only (issue 5, section 3): the
+// cameras' pose estimate (absolute, ~30 Hz, late by its processing), the hands' orientations
+// (robot kinematics, every tick) and the hands' positions. No ground truth.
+//
+//   orientation   R(t) = ΔR_hands(t_v → t) · R_vision(t_v)
+//                 the newest fresh vision sample, carried forward by how the hands turned since
+//                 the instant it was taken (the balls turn with the box; the two hands' rotation
+//                 vectors are averaged). Without a fresh sample, the last estimate is carried on
+//                 by the hands alone.
+//   position      from the hands: mean of the contact points (ball centre + r n) minus R times
+//                 the mean of the body contact points.
+//   angular rate  finite difference of R, low-passed (first order, time constant tau).
+// Disturbance evidence, computed on the same data:
+//   vision innovation  at each new vision sample, the rotation between it and the previous one
+//                      carried forward by the hands (what the hands did not explain), rad.
+//   force residual     Σ_i f_i,z (measured) − Σ_i f_i,z (commanded), low-passed: the load the
+//                      MPC's model does not know about (a bottle), N.
+// Fixed-size buffers: update() allocates nothing and never throws.
+
+#include <Eigen/Core>
+#include <array>
+
+namespace pivot::runtime {
+
+struct EstimatorSettings {
+  double ball_radius_m = 0.03;
+  /// Body-frame contact points and inward normals of hands 0 and 1.
+  Eigen::Vector3d contact_body[2]{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  Eigen::Vector3d normal_body[2]{Eigen::Vector3d::UnitY(), -Eigen::Vector3d::UnitY()};
+  /// A vision sample older than this (relative to the tick) is not used, s.
+  double vision_max_age_s = 0.25;
+  double omega_filter_s = 0.03;  ///< tau of the angular-rate filter, s (0: unfiltered)
+  double force_filter_s = 0.05;  ///< tau of the force-residual filter, s
+  void validate() const;         ///< throws std::invalid_argument naming the field
+};
+
+/// One camera-pipeline output as the controller receives it.
+struct VisionSample {
+  bool valid = false;
+  double t_s = 0.0;  ///< when the frames were taken (not when processing ended)
+  Eigen::Vector3d position{Eigen::Vector3d::Zero()};
+  Eigen::Vector4d quaternion{0.0, 0.0, 0.0, 1.0};  ///< (x, y, z, w)
+};
+
+class StateEstimator {
+ public:
+  explicit StateEstimator(const EstimatorSettings& settings);
+
+  /// Starts from a resting box: its orientation from `vision` (must be valid), the hands'
+  /// orientations at that instant. Returns false (nothing changed) on invalid input.
+  bool start(double t_s, const VisionSample& vision, const Eigen::Matrix3d hand_rotation[2],
+             const Eigen::Vector3d hand_position[2]) noexcept;
+
+  /// One tick. Returns false (estimate unchanged) on non-finite input or time going back.
+  bool update(double t_s, const VisionSample& vision, const Eigen::Matrix3d hand_rotation[2],
+              const Eigen::Vector3d hand_position[2], const Eigen::Vector3d hand_force[2],
+              const Eigen::Vector3d commanded_force[2]) noexcept;
+
+  const Eigen::Matrix3d& rotation() const noexcept { return R_; }
+  Eigen::Vector4d quaternion() const noexcept;  ///< (x, y, z, w)
+  const Eigen::Vector3d& position() const noexcept { return position_; }
+  const Eigen::Vector3d& angular_velocity() const noexcept { return omega_; }  ///< world
+  /// True when the last update used a vision sample no older than vision_max_age_s.
+  bool vision_fresh() const noexcept { return vision_fresh_; }
+  /// True on the update that consumed a new vision sample (innovation() is new then).
+  bool new_vision() const noexcept { return new_vision_; }
+  double vision_age_s() const noexcept { return vision_age_s_; }
+  /// |rotation vector| the hands did not explain between the last two vision samples, rad.
+  double innovation_rad() const noexcept { return innovation_rad_; }
+  /// Low-passed Σ f_z measured − commanded, N.
+  double force_residual_n() const noexcept { return force_residual_; }
+
+ private:
+  static constexpr int kHistory = 512;  // hand orientations of the last ticks (≥ 0.5 s @ 1 kHz)
+  struct HandSample {
+    double t = 0.0;
+    Eigen::Matrix3d R[2];
+  };
+  /// The hands' mean rotation from time a (looked up in the history) to the newest sample.
+  Eigen::Matrix3d hands_rotation_since(double t_a) const noexcept;
+  const HandSample& sample_at(double t) const noexcept;
+  void push(double t, const Eigen::Matrix3d hand_rotation[2]) noexcept;
+
+  EstimatorSettings settings_;
+  std::array<HandSample, kHistory> history_{};
+  int head_ = -1;  // index of the newest sample
+  int count_ = 0;
+  Eigen::Matrix3d R_{Eigen::Matrix3d::Identity()};
+  Eigen::Vector3d position_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d omega_{Eigen::Vector3d::Zero()};
+  Eigen::Matrix3d R_vision_{Eigen::Matrix3d::Identity()};  // newest used vision sample
+  double t_vision_ = -1e300;
+  double t_last_ = 0.0;
+  double vision_age_s_ = 0.0;
+  double innovation_rad_ = 0.0;
+  double force_residual_ = 0.0;
+  bool vision_fresh_ = false;
+  bool new_vision_ = false;
+  bool started_ = false;
+};
+
+}  // namespace pivot::runtime

@@ -1,0 +1,182 @@
+#include "pivot/runtime/estimator.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "pivot/model/rotation.hpp"
+
+namespace pivot::runtime {
+
+namespace {
+
+Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) noexcept {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+Eigen::Matrix3d exp_rotation(const Eigen::Vector3d& w) noexcept {
+  const double angle = w.norm();
+  if (angle < 1e-15) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+/// Re-orthonormalises a rotation that accumulated rounding (keeps it in SO(3)).
+Eigen::Matrix3d orthonormal(const Eigen::Matrix3d& R) noexcept {
+  return Eigen::Quaterniond(R).normalized().toRotationMatrix();
+}
+
+bool finite(const Eigen::Matrix3d m[2]) noexcept { return m[0].allFinite() && m[1].allFinite(); }
+bool finite(const Eigen::Vector3d v[2]) noexcept { return v[0].allFinite() && v[1].allFinite(); }
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("pivot::runtime::EstimatorSettings: " + what);
+}
+
+}  // namespace
+
+void EstimatorSettings::validate() const {
+  require(std::isfinite(ball_radius_m) && ball_radius_m >= 0.0,
+          "ball_radius_m must be >= 0, got " + std::to_string(ball_radius_m));
+  require(std::isfinite(vision_max_age_s) && vision_max_age_s > 0.0,
+          "vision_max_age_s must be > 0, got " + std::to_string(vision_max_age_s));
+  require(std::isfinite(omega_filter_s) && omega_filter_s >= 0.0,
+          "omega_filter_s must be >= 0, got " + std::to_string(omega_filter_s));
+  require(std::isfinite(force_filter_s) && force_filter_s >= 0.0,
+          "force_filter_s must be >= 0, got " + std::to_string(force_filter_s));
+  for (int i = 0; i < 2; ++i) {
+    require(contact_body[i].allFinite() && normal_body[i].allFinite() &&
+                std::abs(normal_body[i].norm() - 1.0) < 1e-9,
+            "contact_body/normal_body must be finite, normals of unit length");
+  }
+}
+
+StateEstimator::StateEstimator(const EstimatorSettings& settings) : settings_(settings) {
+  settings_.validate();
+}
+
+Eigen::Vector4d StateEstimator::quaternion() const noexcept {
+  const Eigen::Quaterniond q(R_);
+  return {q.x(), q.y(), q.z(), q.w()};
+}
+
+void StateEstimator::push(double t, const Eigen::Matrix3d hand_rotation[2]) noexcept {
+  head_ = (head_ + 1) % kHistory;
+  history_[head_].t = t;
+  history_[head_].R[0] = hand_rotation[0];
+  history_[head_].R[1] = hand_rotation[1];
+  if (count_ < kHistory) ++count_;
+}
+
+const StateEstimator::HandSample& StateEstimator::sample_at(double t) const noexcept {
+  // The newest sample taken at or before t (the oldest kept when t is older than all).
+  int index = head_;
+  for (int k = 0; k < count_ - 1; ++k) {
+    if (history_[index].t <= t) return history_[index];
+    index = (index - 1 + kHistory) % kHistory;
+  }
+  return history_[index];
+}
+
+Eigen::Matrix3d StateEstimator::hands_rotation_since(double t_a) const noexcept {
+  const HandSample& a = sample_at(t_a);
+  const HandSample& b = history_[head_];
+  const Eigen::Vector3d w = 0.5 * (log_rotation(b.R[0] * a.R[0].transpose()) +
+                                   log_rotation(b.R[1] * a.R[1].transpose()));
+  return exp_rotation(w);
+}
+
+bool StateEstimator::start(double t_s, const VisionSample& vision,
+                           const Eigen::Matrix3d hand_rotation[2],
+                           const Eigen::Vector3d hand_position[2]) noexcept {
+  if (!vision.valid || !std::isfinite(t_s) || !std::isfinite(vision.t_s) ||
+      !vision.quaternion.allFinite() || vision.quaternion.norm() < 1e-9 ||
+      !finite(hand_rotation) || !finite(hand_position)) {
+    return false;
+  }
+  head_ = -1;
+  count_ = 0;
+  push(t_s, hand_rotation);
+  R_vision_ = model::rotation_from_quaternion(vision.quaternion.normalized());
+  t_vision_ = t_s;  // the resting box: the sample stands for the start instant
+  R_ = R_vision_;
+  omega_.setZero();
+  innovation_rad_ = 0.0;
+  force_residual_ = 0.0;
+  vision_fresh_ = true;
+  new_vision_ = false;
+  vision_age_s_ = 0.0;
+  t_last_ = t_s;
+  started_ = true;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), mean_body = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    mean += 0.5 * (hand_position[i] + settings_.ball_radius_m * (R_ * settings_.normal_body[i]));
+    mean_body += 0.5 * settings_.contact_body[i];
+  }
+  position_ = mean - R_ * mean_body;
+  return true;
+}
+
+bool StateEstimator::update(double t_s, const VisionSample& vision,
+                            const Eigen::Matrix3d hand_rotation[2],
+                            const Eigen::Vector3d hand_position[2],
+                            const Eigen::Vector3d hand_force[2],
+                            const Eigen::Vector3d commanded_force[2]) noexcept {
+  if (!started_ || !std::isfinite(t_s) || t_s < t_last_ || !finite(hand_rotation) ||
+      !finite(hand_position) || !finite(hand_force) || !finite(commanded_force)) {
+    return false;
+  }
+  const double dt = t_s - t_last_;
+  push(t_s, hand_rotation);
+
+  // A new vision sample: innovation against the previous one carried forward by the hands.
+  new_vision_ = false;
+  const bool usable = vision.valid && std::isfinite(vision.t_s) && vision.t_s > t_vision_ &&
+                      vision.t_s <= t_s && t_s - vision.t_s <= settings_.vision_max_age_s &&
+                      vision.quaternion.allFinite() && vision.quaternion.norm() > 1e-9;
+  if (usable) {
+    const Eigen::Matrix3d R_new = model::rotation_from_quaternion(vision.quaternion.normalized());
+    const HandSample& a = sample_at(t_vision_);
+    const HandSample& b = sample_at(vision.t_s);
+    const Eigen::Vector3d w = 0.5 * (log_rotation(b.R[0] * a.R[0].transpose()) +
+                                     log_rotation(b.R[1] * a.R[1].transpose()));
+    const Eigen::Matrix3d predicted = exp_rotation(w) * R_vision_;
+    innovation_rad_ = log_rotation(R_new * predicted.transpose()).norm();
+    R_vision_ = R_new;
+    t_vision_ = vision.t_s;
+    new_vision_ = true;
+  }
+  vision_age_s_ = t_s - t_vision_;
+  vision_fresh_ = vision_age_s_ <= settings_.vision_max_age_s;
+
+  Eigen::Matrix3d R_next;
+  if (vision_fresh_) {
+    R_next = hands_rotation_since(t_vision_) * R_vision_;
+  } else {
+    R_next = hands_rotation_since(t_last_) * R_;  // carried by the hands alone
+  }
+  R_next = orthonormal(R_next);
+
+  if (dt > 0.0) {
+    const Eigen::Vector3d raw = log_rotation(R_next * R_.transpose()) / dt;
+    const double a = settings_.omega_filter_s > 0.0 ? dt / (settings_.omega_filter_s + dt) : 1.0;
+    omega_ += a * (raw - omega_);
+    const double residual = hand_force[0].z() + hand_force[1].z() - commanded_force[0].z() -
+                            commanded_force[1].z();
+    const double b = settings_.force_filter_s > 0.0 ? dt / (settings_.force_filter_s + dt) : 1.0;
+    force_residual_ += b * (residual - force_residual_);
+  }
+  R_ = R_next;
+
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), mean_body = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    mean += 0.5 * (hand_position[i] + settings_.ball_radius_m * (R_ * settings_.normal_body[i]));
+    mean_body += 0.5 * settings_.contact_body[i];
+  }
+  position_ = mean - R_ * mean_body;
+  t_last_ = t_s;
+  return true;
+}
+
+}  // namespace pivot::runtime

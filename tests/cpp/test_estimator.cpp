@@ -1,0 +1,288 @@
+// pivot::runtime::StateEstimator and the controller's sensing mode: the orientation carried by
+// the hands between camera samples (known answers), the vision innovation that flags a push,
+// the force residual that flags an unknown load, stale samples, the position from the hands,
+// and the sensing-mode tick (no ground truth read, allocation free, detection after the delay).
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "pivot/model/rotation.hpp"
+#include "pivot/runtime/controller.hpp"
+#include "pivot/runtime/estimator.hpp"
+
+#include "malloc_counter.hpp"
+#include "test_helpers.hpp"
+
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using Eigen::Vector4d;
+using pivot::runtime::Controller;
+using pivot::runtime::ControllerSettings;
+using pivot::runtime::EstimatorSettings;
+using pivot::runtime::Sensors;
+using pivot::runtime::StateEstimator;
+using pivot::runtime::StateSource;
+using pivot::runtime::VisionSample;
+using pivot::test::throw_message;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+Matrix3d rot(const Vector3d& axis, double angle) {
+  return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+}
+
+Vector4d xyzw(const Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  return {q.x(), q.y(), q.z(), q.w()};
+}
+
+double angle_between(const Matrix3d& a, const Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle();
+}
+
+EstimatorSettings settings() {
+  EstimatorSettings s;
+  s.ball_radius_m = 0.03;
+  s.contact_body[0] = {0.2, -0.2, 0.0};
+  s.contact_body[1] = {0.2, 0.2, 0.0};
+  s.omega_filter_s = 0.0;  // unfiltered: the known answers below are exact
+  s.force_filter_s = 0.05;
+  return s;
+}
+
+// The box at (R, p); the hands on their contacts, turning with it (their orientation = R · G_i).
+struct World {
+  Matrix3d R = Matrix3d::Identity();
+  Vector3d p{0.0, 0.0, 0.9};
+  Matrix3d G[2] = {rot(Vector3d::UnitX(), 0.3), rot(Vector3d::UnitZ(), -0.7)};
+  Matrix3d hand_R[2];
+  Vector3d hand_p[2];
+  Vector3d zero[2] = {Vector3d::Zero(), Vector3d::Zero()};
+  void place(const EstimatorSettings& s) {
+    for (int i = 0; i < 2; ++i) {
+      hand_R[i] = R * G[i];
+      hand_p[i] = p + R * s.contact_body[i] - s.ball_radius_m * (R * s.normal_body[i]);
+    }
+  }
+  VisionSample vision(double t) const {
+    VisionSample v;
+    v.valid = true;
+    v.t_s = t;
+    v.position = p;
+    v.quaternion = xyzw(R);
+    return v;
+  }
+};
+
+TEST(StateEstimator, HandsCarryTheOrientationBetweenCameraSamples) {
+  const EstimatorSettings s = settings();
+  StateEstimator est(s);
+  World w;
+  w.place(s);
+  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_R, w.hand_p));
+  const VisionSample first = w.vision(0.0);
+  // The box turns 0.5 rad/s about a tilted axis; no new camera sample for 0.2 s.
+  const Vector3d axis = Vector3d(0.2, -0.4, 1.0).normalized();
+  for (int k = 1; k <= 20; ++k) {
+    const double t = 0.01 * k;
+    w.R = rot(axis, 0.5 * t);
+    w.place(s);
+    ASSERT_TRUE(est.update(t, first, w.hand_R, w.hand_p, w.zero, w.zero));
+    EXPECT_LT(angle_between(est.rotation(), w.R), 1e-9) << "t = " << t;
+    EXPECT_LT((est.position() - w.p).norm(), 1e-9);
+  }
+  EXPECT_LT((est.angular_velocity() - 0.5 * axis).norm(), 1e-6);
+  EXPECT_FALSE(est.new_vision());
+}
+
+TEST(StateEstimator, InnovationIsWhatTheHandsDidNotExplain) {
+  const EstimatorSettings s = settings();
+  StateEstimator est(s);
+  World w;
+  w.place(s);
+  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_R, w.hand_p));
+  // The hands turn the box 6° in yaw by t = 0.1; a camera sample then agrees: no innovation.
+  for (int k = 1; k <= 10; ++k) {
+    w.R = rot(Vector3d::UnitZ(), 6.0 * kDeg * k / 10.0);
+    w.place(s);
+    ASSERT_TRUE(est.update(0.01 * k, k == 10 ? w.vision(0.1) : VisionSample{}, w.hand_R, w.hand_p,
+                           w.zero, w.zero));
+  }
+  EXPECT_TRUE(est.new_vision());
+  EXPECT_LT(est.innovation_rad(), 1e-9);
+  // A push pitches the box 3° about the hands' line (y) while the hands stay put: the next
+  // camera sample (taken at 0.11, received at 0.13) shows it, the hands do not.
+  const Matrix3d hands_R[2] = {w.hand_R[0], w.hand_R[1]};
+  const Matrix3d pushed = rot(Vector3d::UnitY(), 3.0 * kDeg) * w.R;
+  VisionSample late;
+  late.valid = true;
+  late.t_s = 0.11;
+  late.quaternion = xyzw(pushed);
+  ASSERT_TRUE(est.update(0.12, VisionSample{}, hands_R, w.hand_p, w.zero, w.zero));
+  ASSERT_TRUE(est.update(0.13, late, hands_R, w.hand_p, w.zero, w.zero));
+  EXPECT_TRUE(est.new_vision());
+  EXPECT_NEAR(est.innovation_rad(), 3.0 * kDeg, 1e-9);
+  EXPECT_LT(angle_between(est.rotation(), pushed), 1e-9) << "the estimate follows the camera";
+  // The same sample again is not new.
+  ASSERT_TRUE(est.update(0.14, late, hands_R, w.hand_p, w.zero, w.zero));
+  EXPECT_FALSE(est.new_vision());
+}
+
+TEST(StateEstimator, StaleCameraSamplesAreNotUsed) {
+  EstimatorSettings s = settings();
+  s.vision_max_age_s = 0.1;
+  StateEstimator est(s);
+  World w;
+  w.place(s);
+  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_R, w.hand_p));
+  for (int k = 1; k <= 30; ++k) ASSERT_TRUE(est.update(0.01 * k, VisionSample{}, w.hand_R,
+                                                       w.hand_p, w.zero, w.zero));
+  EXPECT_FALSE(est.vision_fresh());
+  EXPECT_NEAR(est.vision_age_s(), 0.3, 1e-12);
+  VisionSample old;  // taken 0.15 s ago, pitched: too old to use
+  old.valid = true;
+  old.t_s = 0.16;
+  old.quaternion = xyzw(rot(Vector3d::UnitY(), 0.2));
+  ASSERT_TRUE(est.update(0.31, old, w.hand_R, w.hand_p, w.zero, w.zero));
+  EXPECT_FALSE(est.new_vision());
+  EXPECT_LT(angle_between(est.rotation(), w.R), 1e-12);
+}
+
+TEST(StateEstimator, ForceResidualSeesAnUnknownLoad) {
+  const EstimatorSettings s = settings();
+  StateEstimator est(s);
+  World w;
+  w.place(s);
+  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_R, w.hand_p));
+  const Vector3d commanded[2] = {Vector3d(0, 30, 5), Vector3d(0, -30, 5)};
+  Vector3d measured[2] = {commanded[0], commanded[1]};
+  for (int k = 1; k <= 10; ++k) {
+    ASSERT_TRUE(est.update(0.01 * k, VisionSample{}, w.hand_R, w.hand_p, measured, commanded));
+  }
+  EXPECT_NEAR(est.force_residual_n(), 0.0, 1e-12);
+  measured[0].z() += 5.0;  // a 1 kg bottle: the hands carry ~10 N more than planned
+  measured[1].z() += 5.0;
+  for (int k = 11; k <= 60; ++k) {
+    ASSERT_TRUE(est.update(0.01 * k, VisionSample{}, w.hand_R, w.hand_p, measured, commanded));
+  }
+  // First-order filter, tau 0.05 s, dt 0.01: after 0.5 s the residual is 10 N within 0.2 %.
+  EXPECT_NEAR(est.force_residual_n(), 10.0, 0.02);
+}
+
+TEST(StateEstimator, BadInputChangesNothing) {
+  const EstimatorSettings s = settings();
+  StateEstimator est(s);
+  World w;
+  w.place(s);
+  VisionSample none;
+  EXPECT_FALSE(est.start(0.0, none, w.hand_R, w.hand_p)) << "no camera sample to start from";
+  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_R, w.hand_p));
+  Vector3d nan_p[2] = {w.hand_p[0], w.hand_p[1]};
+  nan_p[1].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(est.update(0.01, none, w.hand_R, nan_p, w.zero, w.zero));
+  EXPECT_FALSE(est.update(-1.0, none, w.hand_R, w.hand_p, w.zero, w.zero)) << "time went back";
+  EXPECT_TRUE(est.update(0.01, none, w.hand_R, w.hand_p, w.zero, w.zero));
+  EstimatorSettings bad = settings();
+  bad.vision_max_age_s = 0.0;
+  EXPECT_NE(throw_message([&] { StateEstimator e(bad); }).find("vision_max_age_s"),
+            std::string::npos);
+}
+
+// ---- the controller in sensing mode ------------------------------------------------------------
+ControllerSettings sensing_settings() {
+  ControllerSettings s;
+  s.sensing.source = StateSource::kSensing;
+  s.sensing.force_residual_threshold_n = 5.0;
+  return s;
+}
+
+Sensors sensing_sensors(const ControllerSettings& s, double t) {
+  Sensors sensors;
+  sensors.t_s = t;
+  // The plant's ground truth is garbage on purpose: sensing mode must not read it.
+  sensors.box_position = Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  sensors.box_quaternion = Vector4d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double half_y = s.box_size_m.y() / 2.0 + s.ball_radius_m;
+  for (int i = 0; i < 2; ++i) {
+    const double side = i == 0 ? -1.0 : 1.0;
+    sensors.hand_position[i] = Vector3d(s.contact_ahead_m, side * half_y, 0.9);
+    sensors.hand_force[i] = Vector3d(0.0, -side * 30.0, 0.0);
+    sensors.hand_quaternion[i] = Vector4d(0.0, 0.0, 0.0, 1.0);
+  }
+  sensors.vision.valid = true;
+  sensors.vision.t_s = t;
+  sensors.vision.position = Vector3d(0.0, 0.0, 0.9);
+  return sensors;
+}
+
+TEST(ControllerSensing, NeedsACameraSampleToStart) {
+  const ControllerSettings s = sensing_settings();
+  Controller c(s);
+  Sensors no_vision = sensing_sensors(s, 0.0);
+  no_vision.vision.valid = false;
+  EXPECT_NE(throw_message([&] { c.start(no_vision, pivot::graph::WalkTarget{}); })
+                .find("vision"),
+            std::string::npos);
+}
+
+TEST(ControllerSensing, TicksFromTheEstimateAndAllocatesNothing) {
+  const ControllerSettings s = sensing_settings();
+  Controller c(s);
+  c.start(sensing_sensors(s, 0.0), pivot::graph::WalkTarget{});
+  EXPECT_LT((c.box_position() - Vector3d(0.0, 0.0, 0.9)).norm(), 1e-12);
+  pivot::runtime::Command command;
+  ASSERT_EQ(c.tick(sensing_sensors(s, 0.01), command), pivot::runtime::TickStatus::kOk);
+  Sensors inputs[20];
+  for (int k = 0; k < 20; ++k) inputs[k] = sensing_sensors(s, 0.02 + 0.01 * k);
+#ifdef PIVOT_TEST_COUNTS_MALLOC
+  const long before = pivot::test::malloc_calls();
+#endif
+  Eigen::internal::set_is_malloc_allowed(false);
+  pivot::runtime::TickStatus status[20];
+  for (int k = 0; k < 20; ++k) status[k] = c.tick(inputs[k], command);
+  Eigen::internal::set_is_malloc_allowed(true);
+#ifdef PIVOT_TEST_COUNTS_MALLOC
+  EXPECT_EQ(pivot::test::malloc_calls() - before, 0);
+#endif
+  for (int k = 0; k < 20; ++k) EXPECT_EQ(status[k], pivot::runtime::TickStatus::kOk);
+  EXPECT_TRUE(command.hand[0].position.allFinite());
+  EXPECT_TRUE(c.estimator().vision_fresh());
+}
+
+TEST(ControllerSensing, AForceResidualAfterTheDelayFlagsADisturbance) {
+  ControllerSettings s = sensing_settings();
+  s.graph.detection_start_delay_s = 0.3;
+  Controller c(s);
+  c.start(sensing_sensors(s, 0.0), pivot::graph::WalkTarget{});
+  pivot::runtime::Command command;
+  // Before the delay a large residual does nothing.
+  for (int k = 1; k <= 10; ++k) {
+    Sensors in = sensing_sensors(s, 0.01 * k);
+    in.hand_force[0].z() = in.hand_force[1].z() = 20.0;
+    c.tick(in, command);
+  }
+  EXPECT_FALSE(c.walker().disturbed());
+  // The residual decays while the hands carry what was commanded, then a load appears.
+  for (int k = 11; k <= 60; ++k) {
+    Sensors in = sensing_sensors(s, 0.01 * k);
+    for (int i = 0; i < 2; ++i) in.hand_force[i].z() = command.hand[i].force.z();
+    c.tick(in, command);
+  }
+  EXPECT_FALSE(c.walker().disturbed()) << "residual " << c.estimator().force_residual_n();
+  for (int k = 61; k <= 80; ++k) {
+    Sensors in = sensing_sensors(s, 0.01 * k);
+    for (int i = 0; i < 2; ++i) in.hand_force[i].z() = command.hand[i].force.z() + 6.0;
+    c.tick(in, command);
+  }
+  EXPECT_TRUE(c.walker().disturbed());
+  EXPECT_EQ(c.walker().disturbance_cause(), pivot::graph::Cause::kForce);
+}
+
+}  // namespace
