@@ -50,6 +50,7 @@ void bind_runtime(py::module_& m) {
                      &runtime::SensingSettings::innovation_threshold_rad)
       .def_readwrite("force_residual_threshold_n",
                      &runtime::SensingSettings::force_residual_threshold_n)
+      .def_readwrite("load_adapt_s", &runtime::SensingSettings::load_adapt_s)
       .def("validate", &runtime::SensingSettings::validate);
 
   py::class_<ArmSettings>(m, "ArmSettings",
@@ -145,6 +146,7 @@ void bind_runtime(py::module_& m) {
             d["vision_age_s"] = e.vision_age_s();
             d["innovation_rad"] = e.innovation_rad();
             d["force_residual_n"] = e.force_residual_n();
+            d["learnt_load_n"] = Eigen::Vector2d(self.learnt_load_n(0), self.learnt_load_n(1));
             return d;
           },
           "The box state the last tick used (plant or estimate) and the estimator's evidence")

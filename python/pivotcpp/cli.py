@@ -130,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-RUN_SCENARIOS = ("sim", "exp1", "walk")
+RUN_SCENARIOS = ("sim", "exp1", "exp2", "exp3", "walk")
 RUN_PLANTS = ("hands", "sda5f")
 
 
@@ -190,6 +190,10 @@ def _run(args) -> int:
                              overlays=OVERLAYS[args.scenario] + PLANT_OVERLAYS[args.plant])
     except ConfigError as exc:
         raise UsageError(str(exc)) from None
+    if args.realtime and config["sensing.enabled"]:
+        raise UsageError(f"--realtime with sensing.enabled ({args.scenario}) is not supported "
+                         f"yet: run it without --realtime (its real-time factor is in "
+                         f"result.json)")
     out = args.out if args.out is not None else Path("out") / args.scenario
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a directory")

@@ -235,6 +235,29 @@ SCHEMA: dict[str, Key] = {
                                    gt=0.0),
     "sda5f.contact_damping": Key("float", "ball contact damping", "N s/m", gt=0.0),
     "sda5f.effort_scale": Key("float", "motor force limits = URDF effort x this", gt=0.0),
+    "exp2.sweep_max_kg": Key("float", "exp2's sweep: bottle masses from 0 up to this", "kg",
+                             ge=0.0),
+    "exp2.sweep_step_kg": Key("float", "exp2's sweep step; 0: no sweep (Table 2 only)", "kg",
+                              ge=0.0),
+    "sensing.enabled": Key("bool", "the controller sees no ground truth: the box's state from "
+                           "the cameras (AprilTags), the hands' kinematics and wrist forces"),
+    "sensing.vision_latency_s": Key("float", "delay from a camera frame to its estimate "
+                                    "reaching the controller (modelled in lockstep)", "s",
+                                    ge=0.0),
+    "sensing.vision_max_age_s": Key("float", "an estimate older than this is not used (the "
+                                    "hands carry the state on)", "s", gt=0.0),
+    "sensing.omega_filter_s": Key("float", "time constant of the angular-rate filter", "s",
+                                  ge=0.0),
+    "sensing.force_filter_s": Key("float", "time constant of the force-residual filter", "s",
+                                  ge=0.0),
+    "sensing.innovation_thr_deg": Key("float", "a camera sample turned this far from what the "
+                                      "hands predict is a disturbance (vision)", "deg", gt=0.0),
+    "sensing.force_residual_thr_n": Key("float", "|sum of measured minus commanded vertical "
+                                        "hand forces| (filtered) from this is a disturbance "
+                                        "(force)", "N", gt=0.0),
+    "sensing.load_adapt_s": Key("float", "after a force detection the unexpected load is learnt "
+                                "into the hands' vertical feedforward with this time constant "
+                                "(0: off)", "s", ge=0.0),
     "realtime.period_s": Key("float", "--realtime: the controller thread's period (the plant "
                              "still steps every sim.control_period_s)", "s", gt=0.0, le=0.1),
     "sim.dt": Key("float", "physics step", "s", gt=0.0, le=0.01),

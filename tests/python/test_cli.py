@@ -66,6 +66,9 @@ def test_bench_qp_runs(tmp_path):
         (["bench"], "KIND"),
         ([], "COMMAND"),
         (["bench", "mpc", "--ticks", "2", "--json", "/no/such/dir/x.json"], "does not exist"),
+        (["run", "exp3", "--realtime"], "sensing.enabled"),
+        (["bench", "tick", "--repeats", "0"], "--repeats"),
+        (["bench", "vision", "--frames", "0"], "--frames"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args, fragment):
@@ -84,3 +87,17 @@ def test_console_script_is_installed():
                                             / "pivotcpp")
     proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "bench" in proc.stdout
+
+
+def test_bench_tick_writes_the_parts(tmp_path):
+    out = tmp_path / "tick.json"
+    proc = pivotcpp("bench", "tick", "--plant", "hands", "--repeats", "1", "--no-progress",
+                    "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(out.read_text())
+    assert set(doc["parts_us"]) == {"graph", "mpc", "impedance", "ik"}
+    tick = doc["tick_us"]
+    assert 0 < tick["p50"] <= tick["p99"] <= tick["max"]
+    assert doc["parts_us"]["ik"]["max"] < 2.0  # the hands plant has no arms: two clock reads
+    assert doc["parts_us"]["mpc"]["p50"] > doc["parts_us"]["impedance"]["p50"]
+    assert doc["ticks"] > 500 and "Target tick p99" in proc.stdout

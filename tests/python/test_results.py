@@ -243,7 +243,7 @@ def test_video_without_ffmpeg_writes_an_animated_gif(tmp_path, monkeypatch):
         assert gif.n_frames == 6 and gif.size == (64, 48)
 
 
-@pytest.mark.parametrize("name", ["sim", "exp1", "walk"])
+@pytest.mark.parametrize("name", ["sim", "exp1", "exp2", "exp3", "walk"])
 def test_scenarios_write_result_tables_and_figures(tmp_path, name):
     config = load_config(overlays=scenarios.OVERLAYS[name])
     driver = FakeDriver()
@@ -268,6 +268,25 @@ def test_scenarios_write_result_tables_and_figures(tmp_path, name):
         assert "Time (s), paper" in (tmp_path / "table1.md").read_text()
         for png in ("euler_ds.png", "euler_qs.png", "footprints_ds.png"):
             _png_is_a_figure(tmp_path / png)
+    elif name == "exp2":
+        # Table 2's runs, then the sweep (exp2.toml: 0..3 kg by 0.25 kg, both policies), each
+        # (policy, mass) walked once.
+        table = [(c["policy"], c["config"]["disturbance.bottle_mass"]) for c in driver.calls]
+        assert table[:5] == [("ds", 0.35), ("ds", 0.5), ("ds", 1.0), ("graph", 2.0),
+                             ("graph", 3.0)]
+        assert len(table) == len(set(table)) == 5 + 2 * 13 - 4  # 0.5, 1, 2, 3 kg walked once
+        assert all(c["config"]["sensing.enabled"] for c in driver.calls)
+        assert [r["bottle_kg"] for r in doc["table"]] == [0.35, 0.5, 1.0, 2.0, 3.0]
+        assert [r["paper_success"] for r in doc["table"]] == [True, True, False, True, None]
+        assert "Success, paper" in (tmp_path / "table2.md").read_text()
+        sweep = json.loads((tmp_path / "sweep.json").read_text())
+        assert len(sweep) == 26
+        for png in ("success_vs_mass.png", "euler_graph_2kg.png", "footprints_graph_2kg.png"):
+            _png_is_a_figure(tmp_path / png)
+    elif name == "exp3":
+        (call,) = driver.calls
+        assert call["config"]["sensing.enabled"] and call["config"]["disturbance.push_force"] > 0
+        _png_is_a_figure(tmp_path / "euler_exp3.png")
     else:
         assert driver.calls[0]["policy"] == config["walk.policy"]
         _png_is_a_figure(tmp_path / "euler_walk.png")

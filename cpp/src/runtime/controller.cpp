@@ -65,6 +65,8 @@ void SensingSettings::validate() const {
         "force_filter_s must be >= 0, got " + std::to_string(force_filter_s));
   check(std::isfinite(innovation_threshold_rad) && innovation_threshold_rad > 0.0,
         "innovation_threshold_rad must be > 0, got " + std::to_string(innovation_threshold_rad));
+  check(std::isfinite(load_adapt_s) && load_adapt_s >= 0.0,
+        "load_adapt_s must be >= 0, got " + std::to_string(load_adapt_s));
   check(std::isfinite(force_residual_threshold_n) && force_residual_threshold_n > 0.0,
         "force_residual_threshold_n must be > 0, got " +
             std::to_string(force_residual_threshold_n));
@@ -209,8 +211,10 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
     box_quaternion_ = sensors.box_quaternion.normalized();
   }
   box_omega_.setZero();
-  t_start_ = sensors.t_s;
+  t_start_ = t_prev_ = sensors.t_s;
   vision_detecting_ = force_detecting_ = false;
+  load_changed_ = false;
+  load_n_[0] = load_n_[1] = 0.0;
   const Eigen::Vector3d euler = model::euler_from_quaternion(box_quaternion_);
   if (std::abs(euler.x()) > 0.05 || std::abs(euler.y()) > 0.05) {
     throw std::invalid_argument(
@@ -290,9 +294,17 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   if (sensing()) {
     walker_.update(s.t_s);
     detect(s.t_s);
+    const double tau = settings_.sensing.load_adapt_s;
+    if (load_changed_ && tau > 0.0 && s.t_s > t_prev_) {
+      const double gain = std::min(1.0, (s.t_s - t_prev_) / tau);
+      for (int i = 0; i < 2; ++i) {
+        load_n_[i] += gain * (s.hand_force[i].z() - last_command_.hand[i].force.z());
+      }
+    }
   } else {
     walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
   }
+  t_prev_ = s.t_s;
   const graph::ReferenceSample ref = walker_.reference_at(s.t_s);
   walker_.sample_reference(s.t_s, settings_.mpc.period_s, x_ref_);
   const Clock::time_point t_graph = Clock::now();
@@ -315,7 +327,9 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   // under the force error; the MPC's forces with at least the grip squeeze along the normal;
   // the balls turn with the box.
   const Eigen::Matrix3d R_ref = model::rotation_from_euler(ref.euler);
+  const Eigen::Vector4d reference_quaternion = model::quaternion_from_rotation(R_ref);
   const Eigen::Vector3d omega_ref_world = R_ref * ref.omega_body;
+  omega_reference_world_ = omega_ref_world;
   // The hands move the box about where its pivot really is: the pivot's measured position,
   // latched when an edge (or the pivot) begins. Aiming at the planned footprint instead makes
   // the two gripping hands drag the pivot across the table by the planning error.
@@ -345,6 +359,7 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     const Eigen::Vector3d n = R * contact_[i].inward_normal_body;
 
     Eigen::Vector3d force = last_force_[i] + squeeze * n;
+    force.z() += load_n_[i];
 
     const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
     // The impedance law's f is the force ON the hand, -(force on the box): f - f_ref is
@@ -355,7 +370,12 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     hand.position = target + offset;
     hand.velocity = omega_ref_world.cross(target - anchor_world_) +
                     tangent * impedance_[i].offset_rate();
-    hand.quaternion = box_quaternion_;
+    // The balls turn with the box. With the plant's truth: its measured orientation. In sensing
+    // mode the estimate is carried by the hands themselves, so aiming them at it would feed the
+    // hands' own rotation back (a camera error turns into a steady spin): they turn with the
+    // reference instead, which the gripped box follows (a mismatch about the hands' line is a
+    // spin of the balls on the faces, not a roll).
+    hand.quaternion = sensing() ? reference_quaternion : box_quaternion_;
     hand.force = force;
     hand.normal = n;
   }
@@ -428,7 +448,10 @@ void Controller::detect(double t_s) noexcept {
   }
   const bool force_hit =
       armed && std::abs(estimator_.force_residual_n()) >= d.force_residual_threshold_n;
-  if (force_hit && !force_detecting_) walker_.flag_disturbance(t_s, graph::Cause::kForce);
+  if (force_hit && !force_detecting_) {
+    walker_.flag_disturbance(t_s, graph::Cause::kForce);
+    load_changed_ = true;
+  }
   force_detecting_ = force_hit;
 }
 
@@ -451,7 +474,8 @@ void Controller::arm_commands(const Sensors& s, Command& command) noexcept {
     const Eigen::Matrix3d R_target =
         model::rotation_from_quaternion(hand.quaternion) * grasp_[i];
     const Eigen::AngleAxisd error(R_target * R_hand.transpose());
-    const Eigen::Vector3d w = box_omega_ + a.orientation_gain * error.angle() *
+    const Eigen::Vector3d w = (sensing() ? omega_reference_world_ : box_omega_) +
+                              a.orientation_gain * error.angle() *
                                                             error.axis();
     kinematics::Vector6d twist;
     twist.head<3>() = base_rotation_.transpose() * v;

@@ -24,7 +24,8 @@ from .. import _core
 from ..realtime import RealtimeController
 from ..sim import HandsPlant
 from ..sim.sda5f import Sda5fPlant
-from .results import Footprint, ModeSwitch, RunRecord, Step
+from .results import Disturbance, Footprint, ModeSwitch, RunRecord, Step
+from .sensing import SensingFeed, apply_sensing_settings
 
 graph = _core.graph
 model = _core.model
@@ -153,6 +154,10 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
     """Walks the box once in the plant under the C++ controller and measures the outcome:
     lockstep, or (realtime) against the controller's real-time thread (run_walk_realtime)."""
     if realtime:
+        if config["sensing.enabled"]:
+            raise ValueError("--realtime with sensing.enabled is not supported yet: run the "
+                             "sensing scenarios in lockstep (their real-time factor is in "
+                             "result.json)")
         return run_walk_realtime(config, plant_name, name, policy, progress, video)
     schedule = sorted(config["graph.schedule"], key=lambda e: e["from_step"])
     distance = config["walk.distance"]
@@ -161,11 +166,19 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
     with make_plant(plant_name, config) as plant:
         sensors = plant.reset()
         arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
-        ctrl = runtime.Controller(controller_settings(config, policy, arms))
+        settings = controller_settings(config, policy, arms)
+        feed = None
+        if config["sensing.enabled"]:
+            apply_sensing_settings(settings, config)
+            feed = SensingFeed(plant, config)
+            feed.capture(float(sensors["t"]), immediate=True)
+        ctrl = runtime.Controller(settings)
         t0 = float(sensors["t"])
-        ctrl.start(sensors, target)
+        wall0 = time.monotonic()
+        ctrl.start(feed.sensors(sensors) if feed else sensors, target)
         walker = ctrl.walker
         series = _Series(*([] for _ in range(9)))
+        euler_est = []
         applied = -1
         t_done = None
         next_frame = 0.0
@@ -176,7 +189,13 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
                 if k > applied and walker.steps_started >= int(entry["from_step"]):
                     walker.set_cost_weights(_weights(entry))
                     applied = k
-            command = ctrl.tick(sensors)
+            if feed is not None:
+                feed.capture(float(sensors["t"]))
+                command = ctrl.tick(feed.sensors(sensors))
+                euler_est.append(model.euler_from_quaternion(
+                    np.asarray(ctrl.estimate["box_quaternion"], float)))
+            else:
+                command = ctrl.tick(sensors)
             series.add(t, plant.measure(), command, sensors)
             if video is not None and t >= next_frame:
                 video.add_frame(plant.render(video.width, video.height))
@@ -191,7 +210,17 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
                 progress(t, max(t, _planned_end(walker) - t0 + SETTLE_S))
             sensors = plant.step(command)
         final = plant.measure()
-    return _measure(config, name, policy, walker, series, final, t0, t_done, timeout)
+        applied_disturbances = list(getattr(plant, "disturbances_applied", []))
+        wall = time.monotonic() - wall0
+    record = _measure(config, name, policy, walker, series, final, t0, t_done, timeout,
+                      applied_disturbances)
+    if feed is not None:
+        record.euler_est_deg = np.degrees(np.asarray(euler_est))
+        record.sensing = {"frames": feed.frames, "invalid_frames": feed.invalid,
+                          "estimate_ms_p50": float(np.percentile(feed.detect_s, 50) * 1e3),
+                          "estimate_ms_p99": float(np.percentile(feed.detect_s, 99) * 1e3),
+                          "wall_s": wall, "real_time_factor": float(series.t[-1]) / wall}
+    return record
 
 
 def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
@@ -322,7 +351,20 @@ def _planned_end(walker) -> float:
     return float(last.t_start + last.duration_s)
 
 
-def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -> RunRecord:
+def _disturbances(applied, walker, t0) -> list:
+    """The plant's applied disturbances, each with the first detection at or after it."""
+    detections = sorted(float(d.t) - t0 for d in walker.disturbances)
+    out = []
+    for d in applied:
+        t = float(d["t"]) - t0
+        seen = next((td for td in detections if td >= t - 1e-9), None)
+        out.append(Disturbance(kind=d["kind"], t=t, detected_t=seen,
+                               mass_kg=d.get("mass_kg"), force_n=d.get("force_n")))
+    return out
+
+
+def _measure(config, name, policy, walker, series, final, t0, t_done, timeout,
+             applied=()) -> RunRecord:
     t = np.asarray(series.t)
     euler = np.asarray(series.euler)
     vertices = np.asarray(series.vertices)  # (N, 8, 3)
@@ -400,6 +442,8 @@ def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -
         failure = f"final position {100 * pos_err:.1f} cm from the target (> {100 * tol_pos} cm)"
     elif yaw_err > tol_yaw:
         failure = f"final yaw {yaw_err:.2f} deg from the target (> {tol_yaw} deg)"
+    elif final.get("bottle_present") and not final.get("bottle_on_box"):
+        failure = "the bottle fell off the box"
 
     switches = [ModeSwitch(t=float(s.t - t0), from_mode=graph.to_string(s.from_mode),
                            to_mode=graph.to_string(s.to_mode), cause=graph.to_string(s.cause))
@@ -409,7 +453,8 @@ def _measure(config, name, policy, walker, series, final, t0, t_done, timeout) -
         name=name, gait_policy=policy, success=failure is None, failure=failure,
         duration_s=float(t_done if t_done is not None else t[-1]), steps=steps,
         final_position_error_m=pos_err, final_yaw_error_deg=yaw_err, max_tilt_deg=max_tilt,
-        max_support_slip_m=max_slip, mode_switches=switches, disturbances=[],
+        max_support_slip_m=max_slip, mode_switches=switches,
+        disturbances=_disturbances(applied, walker, t0),
         t=t, euler_deg=np.degrees(euler), euler_ref_deg=np.degrees(np.asarray(series.euler_ref)),
         box_position=np.asarray(series.position), hand_force=np.asarray(series.force),
         footprints=footprints)

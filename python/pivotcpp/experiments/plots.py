@@ -71,6 +71,9 @@ def plot_euler(run: RunRecord, path: str | Path, *, title: str | None = None) ->
             ax.axvline(step.t_start, color="0.75", lw=0.5, zorder=0)
         ax.plot(run.t, run.euler_deg[:, k], color="tab:blue", lw=1.3, label="measured")
         ax.plot(run.t, run.euler_ref_deg[:, k], "--", color="black", lw=1.0, label="reference")
+        if run.euler_est_deg is not None:
+            ax.plot(run.t, run.euler_est_deg[:, k], color="tab:orange", lw=0.9,
+                    label="estimated (cameras + hands)")
         for switch in run.mode_switches:
             ax.axvline(switch.t, color="tab:purple", ls=":", lw=1.0)
         for dist in run.disturbances:
@@ -84,6 +87,29 @@ def plot_euler(run: RunRecord, path: str | Path, *, title: str | None = None) ->
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in _MODE_SHADE.values()]
     axes[-1].legend(handles, [f"{m} step" for m in _MODE_SHADE], loc="lower right", fontsize=8)
     fig.suptitle(title or f"Euler angles: {run.name}")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_success_vs_mass(sweep, path: str | Path) -> Path:
+    """Success (1) or failure (0) of each policy against the bottle's mass (exp2's sweep)."""
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
+    for policy, color, offset, label in (("ds", "tab:blue", 0.03, "DS only"),
+                                         ("graph", "tab:green", -0.03, "DS + QS (switching)")):
+        pts = sorted((x["bottle_kg"], 1.0 if x["success"] else 0.0)
+                     for x in sweep if x["policy"] == policy)
+        if pts:
+            m, ok = np.array(pts).T
+            ax.plot(m, ok + offset, "o-", color=color, label=label, drawstyle="steps-mid")
+    ax.set_yticks([0, 1], ["fails", "succeeds"])
+    ax.set_xlabel("bottle mass (kg)")
+    ax.set_ylim(-0.3, 1.3)
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="center left", fontsize=8)
+    ax.set_title("Experiment 2: success against the bottle's mass")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -139,6 +139,10 @@ class RunRecord:
     # --realtime runs (driver.run_walk_realtime): the run's timing, result.json's "realtime"
     # object (docs/results-format.md); None for lockstep runs.
     realtime: dict[str, Any] | None = None
+    # Sensing runs (sensing.enabled): the controller's estimated [roll, pitch, yaw] (N, 3), deg,
+    # and the camera pipeline's figures (frames, estimate time, real-time factor).
+    euler_est_deg: np.ndarray | None = None
+    sensing: dict[str, Any] | None = None
 
     def __post_init__(self):
         self.t = np.asarray(self.t, float).reshape(-1)
@@ -169,12 +173,17 @@ class RunRecord:
             "mode_switches": [m.to_json() for m in self.mode_switches],
             "disturbances": [d.to_json() for d in self.disturbances],
             **({} if self.realtime is None else {"realtime": _realtime_json(self.realtime)}),
+            **({} if self.sensing is None else {"sensing": {
+                k: (int(v) if k in _SENSING_COUNTS else float(v))
+                for k, v in self.sensing.items()}}),
         }
 
     def series(self) -> dict[str, np.ndarray]:
         """The time series, as stored in <name>_series.npz."""
         out = {"t": self.t, "euler_deg": self.euler_deg, "euler_ref_deg": self.euler_ref_deg,
                "box_position": self.box_position, "hand_force": self.hand_force}
+        if self.euler_est_deg is not None:
+            out["euler_est_deg"] = np.asarray(self.euler_est_deg, float)
         if self.footprints:
             out["footprint_feet_xy"] = np.stack([f.feet_xy for f in self.footprints])
         return out
@@ -250,6 +259,11 @@ _REALTIME_KEYS = (*_REALTIME_SECONDS, "real_time_factor", *_REALTIME_COUNTS, "re
                   "os_note", "notes")
 
 
+# A sensing run's "sensing" object (docs/results-format.md).
+_SENSING_COUNTS = ("frames", "invalid_frames")
+_SENSING_NUMBERS = ("estimate_ms_p50", "estimate_ms_p99", "wall_s", "real_time_factor")
+
+
 def _fail(path: str, message: str) -> ResultFormatError:
     return ResultFormatError(f"{path}: {message}")
 
@@ -320,7 +334,13 @@ def _validate_realtime(rt: Any, p: str) -> None:
 
 
 def _validate_run(run: Any, p: str) -> None:
-    _keys(run, p, _RUN_KEYS, ("realtime",))
+    _keys(run, p, _RUN_KEYS, ("realtime", "sensing"))
+    if "sensing" in run:
+        _keys(run["sensing"], f"{p}.sensing", _SENSING_COUNTS + _SENSING_NUMBERS)
+        for key in _SENSING_COUNTS:
+            _count(run["sensing"][key], f"{p}.sensing.{key}")
+        for key in _SENSING_NUMBERS:
+            _num(run["sensing"][key], f"{p}.sensing.{key}", ge=0.0)
     if "realtime" in run:
         _validate_realtime(run["realtime"], f"{p}.realtime")
     _text(run["name"], f"{p}.name")

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Optional
 
+import numpy as np
+
 from ..config import Config
 from .progress import Progress, SimTimeBar
 from .results import RunRecord, write_result
@@ -33,7 +35,8 @@ RunWalk = Callable[[Config, str, str, str, Optional[Progress], Optional[VideoWri
                    RunRecord]
 
 # Packaged overlays (configs/<name>.toml) applied over paper.toml before the user's config.
-OVERLAYS: dict[str, tuple[str, ...]] = {"sim": ("sim",), "exp1": ("exp1",), "walk": ()}
+OVERLAYS: dict[str, tuple[str, ...]] = {"sim": ("sim",), "exp1": ("exp1",), "exp2": ("exp2",),
+                                        "exp3": ("exp3",), "walk": ()}
 # Packaged overlays a plant needs, laid over the scenario's (docs/configuration.md).
 PLANT_OVERLAYS: dict[str, tuple[str, ...]] = {"hands": (), "sda5f": ("sda5f",)}
 PAPER_SIM_MODES = ("QS", "DS", "DS", "DS")  # the paper's simulation: QS once, then DS three times
@@ -183,6 +186,126 @@ def run_walk_scenario(config: Config, *, plant: str = "hands", out_dir: str | Pa
     return s.finish([run], rows, summary_markdown(rows))
 
 
+# The paper's Table 2: (policy, bottle kg, the paper's outcome).
+PAPER_TABLE2 = (("ds", 0.35, True), ("ds", 0.5, True), ("ds", 1.0, False), ("graph", 2.0, True))
+TABLE2_EXTENSION = (("graph", 3.0),)  # beyond the paper: switching with 3 kg
+
+
+def _mass_name(policy: str, mass: float) -> str:
+    return f"{policy}_{mass:.2f}kg".replace(".", "p")
+
+
+def run_exp2(config: Config, *, plant: str = "hands", out_dir: str | Path,
+             progress: bool = True, video: Path | None = None,
+             run_walk: RunWalk | None = None) -> ScenarioResult:
+    """The paper's Experiment 2 (configs/exp2.toml): a bottle set on the box at
+    disturbance.bottle_t. Table 2 (table2.md, table2.json) beside the paper's; with
+    exp2.sweep_step_kg > 0 both policies (ds, graph) over 0..exp2.sweep_max_kg, plotted as
+    success against bottle mass (success_vs_mass.png); footprints and Euler angles of the
+    switching run with 2 kg, the detection marked."""
+    from .plots import plot_euler, plot_footprints, plot_success_vs_mass
+
+    s = _Session("exp2", config, plant, out_dir, progress, video, run_walk, runs=2)
+    done: dict[tuple[str, float], RunRecord] = {}
+
+    def walk(policy: str, mass: float) -> RunRecord:
+        key = (policy, round(mass, 6))
+        if key not in done:
+            cfg = config.replace({"walk.policy": policy, "disturbance.bottle_mass": mass})
+            done[key] = s.walk(cfg, _mass_name(policy, mass), policy)
+        return done[key]
+
+    rows = []
+    for policy, mass, paper in PAPER_TABLE2 + tuple((p, m, None) for p, m in TABLE2_EXTENSION):
+        run = walk(policy, mass)
+        detected = [d.detected_t for d in run.disturbances if d.detected_t is not None]
+        rows.append({"run": run.name, "policy": policy, "bottle_kg": mass,
+                     "paper_success": paper, "success": run.success, "failure": run.failure,
+                     "modes": " ".join(st.mode for st in run.steps),
+                     "detected_t": detected[0] if detected else None,
+                     "switch_causes": ", ".join(sorted({m.cause for m in run.mode_switches}))})
+    step = float(config["exp2.sweep_step_kg"])
+    sweep = []
+    if step > 0:
+        masses = np.arange(0.0, float(config["exp2.sweep_max_kg"]) + 1e-9, step)
+        for policy in ("ds", "graph"):
+            for mass in masses:
+                run = walk(policy, float(mass))
+                sweep.append({"policy": policy, "bottle_kg": float(mass),
+                              "success": run.success, "failure": run.failure})
+        s.files.append(plot_success_vs_mass(sweep, s.out_dir / "success_vs_mass.png"))
+        (s.out_dir / "sweep.json").write_text(json.dumps(sweep, indent=2) + "\n")
+        s.files.append(s.out_dir / "sweep.json")
+    switching = walk("graph", 2.0)
+    s.files.append(plot_footprints(switching, s.out_dir / "footprints_graph_2kg.png",
+                                   box_length=config["box.size"][0],
+                                   title="Footprints, switching, 2 kg bottle"))
+    s.files.append(plot_euler(switching, s.out_dir / "euler_graph_2kg.png",
+                              title="Euler angles, switching, 2 kg bottle (red: bottle set, "
+                                    "dashed: detected)"))
+    markdown = table2_markdown(rows, sweep)
+    (s.out_dir / "table2.md").write_text(markdown + "\n")
+    (s.out_dir / "table2.json").write_text(json.dumps(rows, indent=2) + "\n")
+    s.files += [s.out_dir / "table2.md", s.out_dir / "table2.json"]
+    return s.finish(list(done.values()), rows, markdown)
+
+
+def table2_markdown(rows, sweep=()) -> str:
+    def yes(v):
+        return "—" if v is None else ("yes" if v else "no")
+
+    lines = ["Table 2: a bottle set on the box mid-walk (ours in simulation, the paper's on the "
+             "robot)", "",
+             "| Policy | Bottle (kg) | Success, paper | Success, ours | Modes | Detected at (s) "
+             "| Switch cause | Failure |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        policy = "DS only" if r["policy"] == "ds" else "DS + QS (switching)"
+        det = "—" if r["detected_t"] is None else f"{r['detected_t']:.2f}"
+        lines.append(f"| {policy} | {r['bottle_kg']:g} | {yes(r['paper_success'])} "
+                     f"| {yes(r['success'])} | {r['modes']} | {det} "
+                     f"| {r['switch_causes'] or '—'} | {r['failure'] or ''} |")
+    if sweep:
+        lines += ["", "Sweep: largest bottle each policy carried with every lighter one also "
+                  "carried:"]
+        for policy in ("ds", "graph"):
+            rows_p = sorted((x for x in sweep if x["policy"] == policy),
+                            key=lambda x: x["bottle_kg"])
+            best = None
+            for x in rows_p:
+                if not x["success"]:
+                    break
+                best = x["bottle_kg"]
+            lines.append(f"- {policy}: {'none' if best is None else f'{best:g} kg'}")
+    return "\n".join(lines)
+
+
+def run_exp3(config: Config, *, plant: str = "hands", out_dir: str | Path,
+             progress: bool = True, video: Path | None = None,
+             run_walk: RunWalk | None = None) -> ScenarioResult:
+    """The paper's Experiment 3 (configs/exp3.toml): a push on the box mid-walk, seen by the
+    cameras; euler_exp3.png (estimated against true, the detection marked), footprints."""
+    from .plots import plot_euler, plot_footprints, plot_graph_path
+
+    s = _Session("exp3", config, plant, out_dir, progress, video, run_walk, runs=1)
+    run = s.walk(config, "exp3", config["walk.policy"])
+    s.files.append(plot_euler(run, s.out_dir / "euler_exp3.png",
+                              title="Euler angles, push mid-walk (red: push, dashed: detected)"))
+    s.files.append(plot_footprints(run, s.out_dir / "footprints_exp3.png",
+                                   box_length=config["box.size"][0]))
+    s.files.append(plot_graph_path(run, config, s.out_dir / "graph_exp3.png"))
+    rows = summary_rows([run])
+    summary = summary_markdown(rows)
+    for d in run.disturbances:
+        seen = "not detected" if d.detected_t is None else f"detected at {d.detected_t:.2f} s"
+        summary += f"\n\nPush at {d.t:.2f} s: {seen}."
+    if run.sensing is not None:
+        summary += (f" Cameras: {run.sensing['frames']} frame sets, estimate "
+                    f"{run.sensing['estimate_ms_p50']:.1f} ms (p50); real-time factor "
+                    f"{run.sensing['real_time_factor']:.2f}.")
+    return s.finish([run], rows, summary)
+
+
 def realtime_markdown(runs: list[RunRecord]) -> str:
     """The timing of the --realtime runs (RunRecord.realtime), one row per run."""
     lines = ["Real time (--realtime: the plant at wall-clock pace, the controller in its "
@@ -200,7 +323,7 @@ def realtime_markdown(runs: list[RunRecord]) -> str:
         lines.append(
             f"| {r.name} | {rt['sim_s']:.2f} / {rt['wall_s']:.2f} | {rt['real_time_factor']:.3f} "
             f"| {rt['late_periods']} of {rt['periods']} | {rt['stale_commands']} "
-            f"| {rt['ticks']} ({rt['thread_s'] / rt['period_s']:.0f}) "
+            f"| {rt['ticks']} ({rt['thread_s'] / rt['thread_period_s']:.0f}) "
             f"| {rt['overruns']} | {rt['missed_deadlines']} "
             f"| {us['jitter_p50_s']:.0f} / {us['jitter_p99_s']:.0f} / {us['jitter_max_s']:.0f} "
             f"| {us['cycle_p50_s']:.0f} / {us['cycle_p99_s']:.0f} | {rt['os_note'] or '-'} |")
@@ -208,7 +331,8 @@ def realtime_markdown(runs: list[RunRecord]) -> str:
 
 
 SCENARIOS: dict[str, Callable[..., ScenarioResult]] = {
-    "sim": run_sim, "exp1": run_exp1, "walk": run_walk_scenario}
+    "sim": run_sim, "exp1": run_exp1, "exp2": run_exp2, "exp3": run_exp3,
+    "walk": run_walk_scenario}
 
 
 def run_scenario(name: str, config: Config, *, realtime: bool = False,

@@ -476,6 +476,11 @@ class HandsPlant:
         vel = p.getBaseVelocity(ball, physicsClientId=self._client)[0]
         return np.array(pos), np.array(vel)
 
+    def _hand_quaternion(self, hand: int) -> np.ndarray:
+        """The hand's orientation (x, y, z, w), world: the ball's (robot kinematics)."""
+        return np.array(p.getBasePositionAndOrientation(self.ball_ids[hand],
+                                                        physicsClientId=self._client)[1])
+
     def _box_pose(self):
         c = self._client
         pos, quat = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)
@@ -488,6 +493,7 @@ class HandsPlant:
                    "box_linear_velocity": lin, "box_angular_velocity": ang}
         for i in HANDS:
             sensors[f"hand{i}_position"], sensors[f"hand{i}_velocity"] = self._hand_state(i)
+            sensors[f"hand{i}_quaternion"] = self._hand_quaternion(i)
             sensors[f"hand{i}_force"] = self._forces[i].copy()
             sensors[f"hand{i}_in_contact"] = bool(self._contacts[i])
         return sensors

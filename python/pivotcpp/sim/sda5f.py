@@ -307,6 +307,10 @@ class Sda5fPlant(HandsPlant):
         """Ground truth: the ball's force on the box from the contact points (for tests)."""
         return self._hand_contact(hand)[0]
 
+    def _hand_quaternion(self, hand: int) -> np.ndarray:
+        return np.array(p.getLinkState(self.robot_id, self._ball_link[hand],
+                                       physicsClientId=self._client)[5])
+
     def _hand_state(self, hand: int):
         state = p.getLinkState(self.robot_id, self._ball_link[hand], computeLinkVelocity=1,
                                physicsClientId=self._client)

@@ -134,6 +134,11 @@ struct SensingSettings {
   double force_filter_s = 0.05;
   double innovation_threshold_rad = 0.035;
   double force_residual_threshold_n = 5.0;
+  /// After a force detection, the unexpected load is learnt into each hand's vertical
+  /// feedforward: load_i += (f_i,z measured − f_i,z commanded) · dt / load_adapt_s (0: off). The
+  /// hands then carry it without sagging into their compliance, each its own share (a load off
+  /// the support foot's line needs more on one hand than on the other).
+  double load_adapt_s = 0.3;
   void validate() const;  ///< throws std::invalid_argument naming the field
 };
 
@@ -201,6 +206,9 @@ class Controller {
   const Eigen::Vector3d& box_position() const noexcept { return box_position_; }
   const Eigen::Vector4d& box_quaternion() const noexcept { return box_quaternion_; }
   const Eigen::Vector3d& box_angular_velocity() const noexcept { return box_omega_; }
+  /// Sensing mode: the extra vertical force each hand carries for a load learnt after a force
+  /// detection (SensingSettings::load_adapt_s), N.
+  double learnt_load_n(int i) const noexcept { return load_n_[i]; }
   /// The kinematics of the arm serving hand i (0 or 1); requires has_arms().
   const kinematics::ArmKinematics& arm(int i) const { return *arm_[i]; }
 
@@ -237,8 +245,12 @@ class Controller {
   Eigen::Vector3d box_position_{Eigen::Vector3d::Zero()};
   Eigen::Vector4d box_quaternion_{0.0, 0.0, 0.0, 1.0};
   Eigen::Vector3d box_omega_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d omega_reference_world_{Eigen::Vector3d::Zero()};
   double t_start_ = 0.0;
   bool vision_detecting_ = false, force_detecting_ = false;
+  bool load_changed_ = false;  // a force detection happened: learn the load
+  double load_n_[2] = {0.0, 0.0};  // learnt extra vertical force of each hand, N
+  double t_prev_ = 0.0;
 };
 
 }  // namespace pivot::runtime

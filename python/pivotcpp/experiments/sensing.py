@@ -1,0 +1,85 @@
+"""What the controller sees in sensing mode (``sensing.enabled``; issue 5, section 3).
+
+``SensingFeed`` sits between a plant and the controller: each control period it renders the
+plant's three cameras when a frame is due (``camera.rate_hz``), estimates the box's pose from
+the AprilTags (pivotcpp.vision, the C++ estimator) and delivers that estimate
+``sensing.vision_latency_s`` after the frames were taken (the pipeline's delay, modelled in
+lockstep so that runs stay deterministic). ``sensors(plant_sensors)`` is the controller's input:
+the plant's sensors *without* the box's ground truth (every ``box_*`` key removed) plus the
+newest delivered camera estimate (``vision_valid``, ``vision_t``, ``vision_position``,
+``vision_quaternion``). The hands' positions, orientations and wrist forces stay: robot
+kinematics and force sensing.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+
+import numpy as np
+
+from .. import vision
+from ..sim.tags import face_tags
+
+__all__ = ["SensingFeed", "apply_sensing_settings"]
+
+
+def apply_sensing_settings(settings, config: Mapping) -> None:
+    """Sets ``settings.sensing`` (runtime.ControllerSettings) from the ``sensing.*`` keys."""
+    from .._core import runtime
+
+    s = settings.sensing
+    s.source = runtime.StateSource.sensing
+    s.vision_max_age_s = float(config["sensing.vision_max_age_s"])
+    s.omega_filter_s = float(config["sensing.omega_filter_s"])
+    s.force_filter_s = float(config["sensing.force_filter_s"])
+    s.innovation_threshold_rad = float(np.radians(config["sensing.innovation_thr_deg"]))
+    s.force_residual_threshold_n = float(config["sensing.force_residual_thr_n"])
+    s.load_adapt_s = float(config["sensing.load_adapt_s"])
+    settings.sensing = s
+
+
+class SensingFeed:
+    """Cameras → AprilTag estimate → the controller's sensor dict, for one plant."""
+
+    def __init__(self, plant, config: Mapping):
+        self.plant = plant
+        cfg = plant.config
+        views = plant.camera_views()
+        self.names = list(views)
+        cameras = [vision.camera_model(views[n], cfg.camera_width, cfg.camera_height)
+                   for n in self.names]
+        layout = vision.layout_from_face_tags(face_tags(cfg.box_size))
+        self.estimator = vision.BoxPoseEstimator(layout, cameras, vision.estimator_settings())
+        self.latency_s = float(config["sensing.vision_latency_s"])
+        self._pending: deque = deque()  # (t_available, estimate)
+        self.current = None  # the newest delivered estimate
+        self.frames = 0
+        self.invalid = 0
+        self.detect_s: list[float] = []
+
+    def capture(self, t: float, immediate: bool = False) -> None:
+        """Renders and estimates if a frame is due at plant time ``t``; delivers every estimate
+        whose latency has passed (``immediate``: this one at once, e.g. at the start)."""
+        if self.plant.frames_due(t):
+            images = self.plant.render_cameras()
+            estimate = self.estimator.estimate([images[n] for n in self.names], float(t))
+            self.frames += 1
+            self.invalid += not estimate.valid
+            self.detect_s.append(float(estimate.total_time_s))
+            self._pending.append((t if immediate else t + self.latency_s, estimate))
+        while self._pending and self._pending[0][0] <= t + 1e-9:
+            self.current = self._pending.popleft()[1]
+
+    def sensors(self, plant_sensors: Mapping) -> dict:
+        """The controller's input: no ground truth, the newest delivered camera estimate."""
+        out = {k: v for k, v in plant_sensors.items() if not k.startswith("box_")}
+        e = self.current
+        if e is not None and e.valid:
+            out["vision_valid"] = True
+            out["vision_t"] = float(e.timestamp_s)
+            out["vision_position"] = np.asarray(e.position, float)
+            out["vision_quaternion"] = np.asarray(e.quaternion, float)
+        else:
+            out["vision_valid"] = False
+        return out
