@@ -43,6 +43,13 @@ def plot_footprints(run: RunRecord, path: str | Path, *,
             ax.plot(arc[:, 0], arc[:, 1], "--", color="black", lw=1.0, zorder=2)
             ax.annotate("", xy=arc[-1], xytext=arc[-2],
                         arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.0})
+    for dist in run.disturbances:  # where the box was when each disturbance was applied/seen
+        for t, marker, what in ((dist.t, "x", "applied"), (dist.detected_t, "*", "detected")):
+            if t is None or not len(run.t):
+                continue
+            k = int(np.argmin(np.abs(run.t - t)))
+            ax.plot(*run.box_position[k, :2], marker, color="tab:red", ms=10, zorder=4,
+                    label=f"{dist.kind} {what} ({t:.2f} s)")
     ax.plot([], [], "s", color="tab:blue", label="support feet")
     ax.plot([], [], color="tab:red", lw=_EDGE_WIDTH["QS"], label="hind edge, QS")
     ax.plot([], [], color="tab:red", lw=_EDGE_WIDTH["DS"], label="hind edge, DS")
