@@ -200,3 +200,25 @@ def test_estimate_box_accepts_face_tags_directly(scene):
     assert euler_error_deg(e.euler, scene["truth"]["box_euler"]).max() < 0.5
     d = e.as_dict()
     assert set(d) >= {"position", "quaternion", "euler", "valid", "tags_used", "cameras_used"}
+
+
+def test_resting_box_position_is_within_half_a_millimetre():
+    """The cameras' intrinsics and the detector's pixel convention agree: a 0.5 px disagreement
+    puts the estimated position ~1.7 mm off (docs/traps.md)."""
+    from pivotcpp.config import load_config
+    from pivotcpp.experiments.driver import make_plant
+    from pivotcpp.sim.tags import face_tags
+
+    with make_plant("hands", load_config(None, [], overlays=("exp1",))) as plant:
+        plant.reset()
+        views = plant.camera_views()
+        names = list(views)
+        estimator = vision.BoxPoseEstimator(
+            vision.layout_from_face_tags(face_tags(plant.config.box_size)),
+            [vision.camera_model(views[n], 640, 480) for n in names],
+            vision.estimator_settings())
+        images = plant.render_cameras()
+        estimate = estimator.estimate([images[n] for n in names], 0.0)
+        truth = plant.measure()
+    assert estimate.valid
+    assert np.linalg.norm(estimate.position - truth["box_position"]) < 5e-4

@@ -35,12 +35,16 @@ class Camera:
         return np.diag([1.0, -1.0, -1.0, 1.0]) @ gl
 
     def intrinsics(self, width: int, height: int) -> np.ndarray:
-        """3×3 K of TinyRenderer's image (pixel centres at integer coordinates; TinyRenderer's
-        half-pixel offsets are +0.5 in x and −0.5 in y, measured: TRAPS.md)."""
+        """3×3 K of TinyRenderer's image, pixel centres at integer coordinates (OpenCV's
+        convention, which pivotcpp.vision's corners follow). Measured against the vision
+        pipeline on rendered frames of the resting box (docs/traps.md): TinyRenderer's image sits
+        1 px up from the pinhole model and 0 px across; the earlier +0.5 / −0.5 offsets had been
+        measured on raw apriltag corners, whose pixel centres are at +0.5, and put the box's
+        estimated position 1.7 mm off (0.1 mm with these)."""
         P = self.projection_matrix(width, height)
         fx, fy = P[0] * width / 2, P[5] * height / 2
-        cx = width / 2 * (1 - P[8]) + 0.5
-        cy = height / 2 * (1 + P[9]) - 0.5
+        cx = width / 2 * (1 - P[8])
+        cy = height / 2 * (1 + P[9]) - 1.0
         return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
 
     def project(self, points_world, width: int, height: int) -> np.ndarray:
