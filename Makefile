@@ -53,6 +53,8 @@ demo: setup
 	$(VENV)/bin/pivotcpp run sim --out $(OUT)/sim
 	$(VENV)/bin/pivotcpp run exp1 --out $(OUT)/exp1
 	$(VENV)/bin/pivotcpp run exp1 --plant sda5f --out $(OUT)/exp1_sda5f
+	$(VENV)/bin/pivotcpp run exp2 --set exp2.sweep_step_kg=0.5 --out $(OUT)/exp2
+	$(VENV)/bin/pivotcpp run exp3 --out $(OUT)/exp3
 
 bench: setup
 	$(VENV)/bin/pivotcpp bench mpc --out $(OUT)/bench

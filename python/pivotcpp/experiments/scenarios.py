@@ -57,9 +57,14 @@ class ScenarioResult:
     files: list[Path] = field(default_factory=list)
     summary: str = ""
     notes: list[str] = field(default_factory=list)
+    # A scenario whose runs may fail by design (exp2's DS-only runs with heavy bottles) says
+    # here what counts: None means every run must succeed.
+    outcome: bool | None = None
 
     @property
     def success(self) -> bool:
+        if self.outcome is not None:
+            return self.outcome
         return all(run["success"] for run in self.document["runs"])
 
 
@@ -247,7 +252,11 @@ def run_exp2(config: Config, *, plant: str = "hands", out_dir: str | Path,
     (s.out_dir / "table2.md").write_text(markdown + "\n")
     (s.out_dir / "table2.json").write_text(json.dumps(rows, indent=2) + "\n")
     s.files += [s.out_dir / "table2.md", s.out_dir / "table2.json"]
-    return s.finish(list(done.values()), rows, markdown)
+    result = s.finish(list(done.values()), rows, markdown)
+    # DS-only runs with heavy bottles may fail: that is the experiment's finding. The scenario
+    # succeeds when the switching controller carried every bottle of Table 2.
+    result.outcome = all(r["success"] for r in rows if r["policy"] == "graph")
+    return result
 
 
 def table2_markdown(rows, sweep=()) -> str:
