@@ -270,6 +270,12 @@ SCHEMA: dict[str, Key] = {
     "video.height": Key("int", "frame height of --video", "px", ge=16, le=4096),
 }
 
+# The disturbances' keys may also be written a level deeper, as the issue names them:
+# disturbance.bottle.mass = disturbance.bottle_mass, [disturbance.push] force = ... .
+ALIASES: dict[str, str] = {
+    key.replace(f"disturbance.{kind}_", f"disturbance.{kind}.", 1): key
+    for key in SCHEMA for kind in ("bottle", "push") if key.startswith(f"disturbance.{kind}_")}
+
 _SCHEDULE_WEIGHTS = ("alpha_g", "beta_g", "gamma_g")
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$")
 
@@ -391,9 +397,10 @@ def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     flat: dict[str, Any] = {}
     for name, value in table.items():
         path = f"{prefix}{name}"
+        path = ALIASES.get(path, path)
         if path in SCHEMA:
             flat[path] = value
-        elif any(k.startswith(path + ".") for k in SCHEMA):
+        elif any(k.startswith(path + ".") for k in (*SCHEMA, *ALIASES)):
             if not isinstance(value, dict):
                 raise ConfigError(f"{path} must be a table ([{path}] with its keys), got "
                                   f"{_show(value)}")
@@ -494,7 +501,7 @@ class Config(Mapping):
         raise AttributeError("Config is immutable: use with_overrides()")
 
     def __getitem__(self, key: str) -> Any:
-        return self._values[key]  # a KeyError for unknown keys, as a Mapping should
+        return self._values[ALIASES.get(key, key)]  # KeyError for unknown keys, as a Mapping
 
     def __iter__(self):
         return iter(self._values)
@@ -537,6 +544,7 @@ class Config(Mapping):
 
     def replace(self, values: Mapping[str, Any]) -> Config:
         """A new Config with these {dotted key: value} pairs (checked like a file's)."""
+        values = {ALIASES.get(k, k): v for k, v in values.items()}
         for key in values:
             if key not in SCHEMA:
                 raise _unknown(key)
@@ -573,6 +581,7 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 def _override_layer(text: str) -> dict[str, Any]:
     key, value = parse_override(text)
+    key = ALIASES.get(key, key)
     if key not in SCHEMA:
         # A sub-key of a schedule entry is not settable alone: name the whole key.
         raise _unknown(key)

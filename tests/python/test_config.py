@@ -260,3 +260,17 @@ def test_run_reports_a_syntax_error_in_the_config_file(tmp_path):
     assert proc.returncode == 2
     (line,) = proc.stderr.strip().splitlines()
     assert "bad.toml: TOML syntax error" in line and "line 2" in line
+
+
+def test_disturbance_keys_can_be_written_a_level_deeper(tmp_path):
+    """disturbance.bottle.mass (the issue's name) is disturbance.bottle_mass, everywhere."""
+    path = tmp_path / "bottle.toml"
+    path.write_text("[disturbance.bottle]\nmass = 1.5\nt = 2.0\n\n[disturbance.push]\n"
+                    "force = 7.0\n")
+    cfg = load_config(path, ["disturbance.push.t=0.5"])
+    assert cfg["disturbance.bottle_mass"] == cfg["disturbance.bottle.mass"] == 1.5
+    assert cfg["disturbance.bottle_t"] == 2.0 and cfg["disturbance.push_force"] == 7.0
+    assert cfg["disturbance.push.t"] == 0.5
+    assert cfg.replace({"disturbance.bottle.mass": 0.5})["disturbance.bottle_mass"] == 0.5
+    with pytest.raises(ConfigError, match=r"disturbance\.bottle_mass"):
+        load_config(None, ["disturbance.bottle.mass=-1"])

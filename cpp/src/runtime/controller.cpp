@@ -294,8 +294,11 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   if (sensing()) {
     walker_.update(s.t_s);
     detect(s.t_s);
+    // The response to a detected load is the switching controller's (like the re-plan): DS only
+    // and QS only walk on as planned.
     const double tau = settings_.sensing.load_adapt_s;
-    if (load_changed_ && tau > 0.0 && s.t_s > t_prev_) {
+    if (load_changed_ && tau > 0.0 && s.t_s > t_prev_ &&
+        settings_.graph.policy == graph::Policy::kGraph) {
       const double gain = std::min(1.0, (s.t_s - t_prev_) / tau);
       for (int i = 0; i < 2; ++i) {
         load_n_[i] += gain * (s.hand_force[i].z() - last_command_.hand[i].force.z());
