@@ -1,6 +1,8 @@
 // pivot::runtime::RealtimeLoop and ControllerLoop (see the header for the loop's rules).
 #include "pivot/runtime/realtime_loop.hpp"
 
+#include "pivot/runtime/quantile.hpp"
+
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -38,14 +40,6 @@ void require(bool ok, const std::string& message) {
   if (!ok) throw std::invalid_argument("LoopSettings: " + message);
 }
 
-// The q-quantile (nearest rank) of the first n values of a ring, in seconds.
-double quantile_s(std::vector<std::int64_t>& values, double q) {
-  if (values.empty()) return 0.0;
-  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size())));
-  const std::size_t k = std::min(values.size() - 1, rank == 0 ? 0 : rank - 1);
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return static_cast<double>(values[k]) / kNsPerS;
-}
 
 }  // namespace
 
@@ -201,10 +195,10 @@ LoopStats RealtimeLoop::stats() const {
     cycle[i] = cycle_ring_ns_[i].load(std::memory_order_relaxed);
   }
   s.samples = n;
-  s.jitter_p50_s = quantile_s(latency, 0.50);
-  s.jitter_p99_s = quantile_s(latency, 0.99);
-  s.cycle_p50_s = quantile_s(cycle, 0.50);
-  s.cycle_p99_s = quantile_s(cycle, 0.99);
+  s.jitter_p50_s = quantile_ns_to_s(latency, 0.50);
+  s.jitter_p99_s = quantile_ns_to_s(latency, 0.99);
+  s.cycle_p50_s = quantile_ns_to_s(cycle, 0.50);
+  s.cycle_p99_s = quantile_ns_to_s(cycle, 0.99);
   s.realtime_priority = realtime_priority_;
   s.memory_locked = memory_locked_;
   s.os_note = os_note_;

@@ -1,6 +1,8 @@
 // pivot::vision::VisionLoop (see the header for the data flow).
 #include "pivot/vision/vision_loop.hpp"
 
+#include "pivot/runtime/quantile.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,14 +30,6 @@ runtime::LoopSettings loop_settings(const VisionLoopSettings& s) {
   return l;
 }
 
-// The q-quantile (nearest rank) of values, in seconds.
-double quantile_s(std::vector<std::int64_t>& values, double q) {
-  if (values.empty()) return 0.0;
-  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size())));
-  const std::size_t k = std::min(values.size() - 1, rank == 0 ? 0 : rank - 1);
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return static_cast<double>(values[k]) / kNsPerS;
-}
 
 }  // namespace
 
@@ -178,10 +172,10 @@ VisionStats VisionLoop::stats() const {
     total[i] = total_ring_ns_[i].load(std::memory_order_relaxed);
   }
   s.samples = n;
-  s.detect_p50_s = quantile_s(detect, 0.50);
-  s.detect_p99_s = quantile_s(detect, 0.99);
-  s.total_p50_s = quantile_s(total, 0.50);
-  s.total_p99_s = quantile_s(total, 0.99);
+  s.detect_p50_s = runtime::quantile_ns_to_s(detect, 0.50);
+  s.detect_p99_s = runtime::quantile_ns_to_s(detect, 0.99);
+  s.total_p50_s = runtime::quantile_ns_to_s(total, 0.50);
+  s.total_p99_s = runtime::quantile_ns_to_s(total, 0.99);
   s.overruns = loop_.stats().overruns;
   s.running = loop_.running();
   s.failed = loop_.failed();

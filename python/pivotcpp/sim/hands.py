@@ -53,6 +53,21 @@ _BOTTLE_ON_BOX_M = 5e-3  # the bottle's base this close to the top (or below its
 _BOTTLE_ON_BOX_DEG = 20.0  # ... and its axis within this of the box's z
 
 
+def command_array(command: Mapping, key: str, size: int, missing_hint: str = "") -> np.ndarray:
+    """``command[key]`` as ``size`` finite floats; ValueError naming the key otherwise."""
+    if key not in command:
+        raise ValueError(f"command is missing {key!r} ({size} numbers{missing_hint})")
+    try:
+        arr = np.array(command[key], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{key}: expected {size} numbers, got {command[key]!r}") from None
+    if arr.shape != (size,):
+        raise ValueError(f"{key}: expected shape ({size},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{key}: non-finite value {arr.tolist()}")
+    return arr
+
+
 def box_vertices_body(size) -> np.ndarray:
     """(8, 3) vertices; bit k of the index set ⇔ + on axis k (pivot::model::make_box)."""
     half = np.asarray(size, float) / 2
@@ -261,17 +276,7 @@ class HandsPlant:
             hand = {}
             for name, size in _COMMAND_SHAPES:
                 key = f"hand{i}_{name}"
-                if key not in command:
-                    raise ValueError(f"command is missing {key!r} ({size} numbers)")
-                try:
-                    arr = np.array(command[key], dtype=float)
-                except (TypeError, ValueError):
-                    raise ValueError(f"{key}: expected {size} numbers, got "
-                                     f"{command[key]!r}") from None
-                if arr.shape != (size,):
-                    raise ValueError(f"{key}: expected shape ({size},), got {arr.shape}")
-                if not np.all(np.isfinite(arr)):
-                    raise ValueError(f"{key}: non-finite value {arr.tolist()}")
+                arr = command_array(command, key, size)
                 if name in ("quaternion", "normal"):
                     norm = float(np.linalg.norm(arr))
                     if norm < 1e-9:

@@ -34,7 +34,7 @@ import pybullet as p
 
 from .. import _core
 from .config import PlantConfig
-from .hands import _INWARD_NORMAL_BODY, _START_GAP_M, HANDS, HandsPlant
+from .hands import _INWARD_NORMAL_BODY, _START_GAP_M, HANDS, HandsPlant, command_array
 from .rotation import quat_from_matrix, quat_to_matrix
 
 __all__ = ["Sda5fPlant", "default_urdf_path", "grasp_rotation_body", "ARM_JOINTS"]
@@ -237,20 +237,9 @@ class Sda5fPlant(HandsPlant):
     def _parse_command(self, command: Mapping) -> dict:
         parsed = super()._parse_command(command)
         for i in HANDS:
-            key = f"arm{i}_joint_velocity"
-            if key not in command:
-                raise ValueError(f"command is missing {key!r} ({ARM_JOINTS} joint velocities, "
-                                 f"rad/s): the sda5f plant needs the arm controller's output")
-            try:
-                arr = np.array(command[key], dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{key}: expected {ARM_JOINTS} numbers, got "
-                                 f"{command[key]!r}") from None
-            if arr.shape != (ARM_JOINTS,):
-                raise ValueError(f"{key}: expected shape ({ARM_JOINTS},), got {arr.shape}")
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{key}: non-finite value {arr.tolist()}")
-            parsed[i]["joint_velocity"] = arr
+            parsed[i]["joint_velocity"] = command_array(
+                command, f"arm{i}_joint_velocity", ARM_JOINTS,
+                ": joint velocities, rad/s; the sda5f plant needs the arm controller's output")
         return parsed
 
     def step(self, command: Mapping) -> dict:
