@@ -14,7 +14,6 @@ when a walk failed (result.json says why).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -259,15 +258,9 @@ def _bench(args) -> int:
         settings = {"instances": args.instances, "sizes": args.sizes, "seed": args.seed}
     results = bench.run(sequences, solver_names=args.solvers, progress=not args.no_progress)
     summary = bench.summary_json(results, f"bench {args.kind}", settings)
-    table = bench.markdown_table(summary)
-    print(table)
-    text = json.dumps(summary, indent=2) + "\n"
-    if args.json is not None:
-        args.json.write_text(text)
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / f"bench_{args.kind}.json").write_text(text)
-        (args.out / f"bench_{args.kind}.md").write_text(table + "\n")
+    from .bench.report import write_outputs
+
+    write_outputs(args.kind, summary, bench.markdown_table(summary), args.json, args.out)
     return 0
 
 

@@ -9,13 +9,13 @@ numbers depend on the machine and its load (docs/realtime.md).
 
 from __future__ import annotations
 
-import json
 import platform
 import time
 from pathlib import Path
 
 from .._core import graph, runtime
 from ..realtime import RealtimeController, loop_settings
+from .report import write_outputs
 
 TICKS = ("idle", "controller")
 
@@ -96,13 +96,5 @@ def markdown_table(doc: dict) -> str:
 def main(json_path: Path | None = None, out_dir: Path | None = None, seconds: float = 3.0,
          rates=(500.0, 1000.0), priority: int = 50) -> int:
     doc = run(rates=rates, seconds=seconds, priority=priority)
-    table = markdown_table(doc)
-    print(table)
-    text = json.dumps(doc, indent=2) + "\n"
-    if json_path is not None:
-        json_path.write_text(text)
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "bench_loop.json").write_text(text)
-        (out_dir / "bench_loop.md").write_text(table + "\n")
+    write_outputs("loop", doc, markdown_table(doc), json_path, out_dir)
     return 0

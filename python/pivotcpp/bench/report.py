@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import platform
+from pathlib import Path
 
 import numpy as np
 
@@ -77,3 +79,17 @@ def markdown_table(summary: dict) -> str:
     sources = sorted({seq["source"] for seq in summary["sequences"]})
     lines.append(f"- instances: {', '.join(sources)}")
     return "\n".join(lines)
+
+
+def write_outputs(name: str, doc: dict, table: str, json_path=None, out_dir=None) -> None:
+    """Prints the table; writes the JSON document to ``json_path`` and both to ``out_dir`` as
+    bench_<name>.json / bench_<name>.md (what every ``pivotcpp bench`` command does)."""
+    print(table)
+    text = json.dumps(doc, indent=2) + "\n"
+    if json_path is not None:
+        Path(json_path).write_text(text)
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / f"bench_{name}.json").write_text(text)
+        (out_dir / f"bench_{name}.md").write_text(table + "\n")

@@ -11,7 +11,6 @@ A benchmark, not a test: the numbers depend on the machine and its load.
 
 from __future__ import annotations
 
-import json
 import platform
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from ..config import load_config
 from ..experiments.driver import controller_settings, make_plant
 from ..experiments.progress import SimTimeBar
 from ..experiments.scenarios import OVERLAYS, PLANT_OVERLAYS
+from .report import write_outputs
 
 PARTS = ("graph", "mpc", "impedance", "ik")
 TARGET_P99_US = 200.0
@@ -103,13 +103,5 @@ def markdown_table(doc: dict) -> str:
 def main(json_path: Path | None = None, out_dir: Path | None = None, plant: str = "sda5f",
          repeats: int = 2, progress: bool = True) -> int:
     doc = run(plant=plant, repeats=repeats, progress=progress)
-    table = markdown_table(doc)
-    print(table)
-    text = json.dumps(doc, indent=2) + "\n"
-    if json_path is not None:
-        json_path.write_text(text)
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "bench_tick.json").write_text(text)
-        (out_dir / "bench_tick.md").write_text(table + "\n")
+    write_outputs("tick", doc, markdown_table(doc), json_path, out_dir)
     return 0

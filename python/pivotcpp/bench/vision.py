@@ -11,9 +11,9 @@ machine (docs/vision.md).
 
 from __future__ import annotations
 
-import json
 import math
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -23,6 +23,7 @@ from .. import vision
 from .._core import graph, runtime
 from ..config import load_config
 from ..sim import HandsPlant, face_tags
+from .report import write_outputs
 
 WIDTH, HEIGHT = 640, 480
 TARGETS = {"error_deg_p50": 0.5, "error_deg_p99": 1.5, "detect_ms_p50": 5.0}
@@ -145,26 +146,12 @@ def markdown_table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-def _progress_printer():
-    def show(done: int, total: int) -> None:
-        end = "\n" if done >= total else "\r"
-        print(f"  frame sets {done}/{total}", end=end, flush=True)
-    return show
-
-
 def main(json_path: Path | None = None, out_dir: Path | None = None, frames: int = 60,
          progress: bool = True) -> int:
-    doc = run(frames=frames, progress=_progress_printer() if progress else None)
-    if progress:
-        print()
-    table = markdown_table(doc)
-    print(table)
-    text = json.dumps(doc, indent=2) + "\n"
-    if json_path is not None:
-        Path(json_path).write_text(text)
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "bench_vision.json").write_text(text)
-        (out_dir / "bench_vision.md").write_text(table + "\n")
+    from tqdm import tqdm
+
+    with tqdm(total=frames, desc="bench vision", unit="frame set", file=sys.stderr,
+              disable=not progress) as bar:
+        doc = run(frames=frames, progress=lambda done, total: bar.update(done - bar.n))
+    write_outputs("vision", doc, markdown_table(doc), json_path, out_dir)
     return 0

@@ -149,6 +149,26 @@ class _Series:
         self.contact.append(truth["hand1_in_contact"] and truth["hand2_in_contact"])
 
 
+class _Recorder:
+    """What both drivers do with each sample: record it (plant truth, reference, forces), film
+    it, and say when the walk ends — SETTLE_S after the command says done, or at the timeout."""
+
+    def __init__(self, video, timeout: float):
+        self.series = _Series(*([] for _ in range(9)))
+        self.video, self.timeout = video, timeout
+        self.t_done = None
+        self._next_frame = 0.0
+
+    def add(self, t: float, plant, command: Mapping, sensors: Mapping) -> bool:
+        self.series.add(t, plant.measure(), command, sensors)
+        if self.video is not None and t >= self._next_frame:
+            self.video.add_frame(plant.render(self.video.width, self.video.height))
+            self._next_frame += 1.0 / self.video.fps
+        if command["done"] and self.t_done is None:
+            self.t_done = t
+        return (self.t_done is not None and t - self.t_done >= SETTLE_S) or t >= self.timeout
+
+
 def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
              video=None, realtime: bool = False) -> RunRecord:
     """Walks the box once in the plant under the C++ controller and measures the outcome:
@@ -177,11 +197,9 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         wall0 = time.monotonic()
         ctrl.start(feed.sensors(sensors) if feed else sensors, target)
         walker = ctrl.walker
-        series = _Series(*([] for _ in range(9)))
+        rec = _Recorder(video, timeout)
         euler_est = []
         applied = -1
-        t_done = None
-        next_frame = 0.0
         while True:
             t = float(sensors["t"]) - t0
             # Weights that change during the walk (graph.schedule, e.g. the paper's simulation).
@@ -196,15 +214,7 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
                     np.asarray(ctrl.estimate["box_quaternion"], float)))
             else:
                 command = ctrl.tick(sensors)
-            series.add(t, plant.measure(), command, sensors)
-            if video is not None and t >= next_frame:
-                video.add_frame(plant.render(video.width, video.height))
-                next_frame += 1.0 / video.fps
-            if command["done"] and t_done is None:
-                t_done = t
-            if t_done is not None and t - t_done >= SETTLE_S:
-                break
-            if t >= timeout:
+            if rec.add(t, plant, command, sensors):
                 break
             if progress is not None:
                 progress(t, max(t, _planned_end(walker) - t0 + SETTLE_S))
@@ -212,14 +222,14 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         final = plant.measure()
         applied_disturbances = list(getattr(plant, "disturbances_applied", []))
         wall = time.monotonic() - wall0
-    record = _measure(config, name, policy, walker, series, final, t0, t_done, timeout,
+    record = _measure(config, name, policy, walker, rec.series, final, t0, rec.t_done, timeout,
                       applied_disturbances)
     if feed is not None:
         record.euler_est_deg = np.degrees(np.asarray(euler_est))
         record.sensing = {"frames": feed.frames, "invalid_frames": feed.invalid,
                           "estimate_ms_p50": float(np.percentile(feed.detect_s, 50) * 1e3),
                           "estimate_ms_p99": float(np.percentile(feed.detect_s, 99) * 1e3),
-                          "wall_s": wall, "real_time_factor": float(series.t[-1]) / wall}
+                          "wall_s": wall, "real_time_factor": float(rec.series.t[-1]) / wall}
     return record
 
 
@@ -255,9 +265,7 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
         planner = graph.Walker(graph.GaitGraph(settings.graph))
         yaw0 = float(model.euler_from_quaternion(np.asarray(sensors["box_quaternion"], float))[2])
         planner.start(t0, np.asarray(sensors["box_position"], float), yaw0, target)
-        series = _Series(*([] for _ in range(9)))
-        t_done = None
-        next_frame = 0.0
+        rec = _Recorder(video, timeout)
         periods = late = stale = 0
         applied = -1
         work = []
@@ -275,15 +283,7 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
                     if k > applied and int(command["steps_started"]) >= int(entry["from_step"]):
                         rt.set_cost_weights(_weights(entry))
                         applied = k
-                series.add(t, plant.measure(), command, sensors)
-                if video is not None and t >= next_frame:
-                    video.add_frame(plant.render(video.width, video.height))
-                    next_frame += 1.0 / video.fps
-                if command["done"] and t_done is None:
-                    t_done = t
-                if t_done is not None and t - t_done >= SETTLE_S:
-                    break
-                if t >= timeout:
+                if rec.add(t, plant, command, sensors):
                     break
                 if progress is not None:
                     planner.update(t + t0)
@@ -304,7 +304,8 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
         stale_sensor_ticks = rt.stale_sensor_ticks
         walker = rt.controller.walker  # the thread has stopped: its controller is ours again
         final = plant.measure()
-        record = _measure(config, name, policy, walker, series, final, t0, t_done, timeout)
+        record = _measure(config, name, policy, walker, rec.series, final, t0, rec.t_done,
+                          timeout, list(getattr(plant, "disturbances_applied", [])))
     sim_s = float(sensors["t"]) - t0
     work = np.asarray(work if work else [0.0])
     record.realtime = {
