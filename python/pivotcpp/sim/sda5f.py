@@ -43,7 +43,6 @@ ARM_JOINTS = 7
 _ARM_NAMES = ("arm_left", "arm_right")
 _TORSO_JOINT = "torso_joint_b1"
 _ARM_BASE_LINK = "torso_link_b1"
-_PEDESTAL_HALF_M = 0.15  # half the 0.3 m pedestal (urdf/sda5f.urdf's base_link box)
 
 
 def default_urdf_path() -> Path:
@@ -150,11 +149,14 @@ class Sda5fPlant(HandsPlant):
 
     # ------------------------------------------------------------------ world
     def _check_placement(self):
-        """The pedestal (0.3 m square) must stand clear of the table top."""
+        """The pedestal (base_link's collision box, as the URDF gives it) must stand clear of
+        the table top."""
         cfg = self.config
         pos, _ = self.base_pose()
+        shapes = p.getCollisionShapeData(self.robot_id, -1, physicsClientId=self._client)
+        pedestal_half = max(float(np.max(np.asarray(shape[3][:2]))) / 2 for shape in shapes)
         half = np.asarray(cfg.table_size) / 2
-        gap = np.abs(pos[:2] - np.asarray(cfg.table_center)) - half - _PEDESTAL_HALF_M
+        gap = np.abs(pos[:2] - np.asarray(cfg.table_center)) - half - pedestal_half
         if pos[2] < cfg.table_height and np.all(gap < 0):
             raise ValueError(
                 f"sda5f.base_position {list(pos)} puts the robot's pedestal inside the table "
@@ -164,12 +166,12 @@ class Sda5fPlant(HandsPlant):
 
     def _build_hands(self):
         c, cfg = self._client, self.config
-        self._check_placement()
         base_pos, base_R = self.base_pose()
         self.robot_id = p.loadURDF(str(self.urdf_path), basePosition=list(base_pos),
                                    baseOrientation=list(quat_from_matrix(base_R)),
                                    useFixedBase=True,
                                    flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        self._check_placement()
         names = {}
         for j in range(p.getNumJoints(self.robot_id, physicsClientId=c)):
             info = p.getJointInfo(self.robot_id, j, physicsClientId=c)
