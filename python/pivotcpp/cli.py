@@ -6,9 +6,12 @@
     pivotcpp bench loop [--rates 500 1000] [--seconds S] [--json FILE] [--out DIR]
     pivotcpp run sim|exp1|walk [--config FILE] [--set KEY=VALUE]... [--plant hands] [--out DIR]
                                [--seed N] [--gui] [--video PATH] [--no-progress] [--realtime]
+    pivotcpp sweep --trials N [--seed S] [--out DIR] [--workers K | --ray ADDRESS]
+                   [--config FILE] [--set KEY=VALUE]... [--plant hands] [--no-progress]
 
 Bad arguments (a bad configuration too) print one line and exit with status 2; `run` exits 1
-when a walk failed (result.json says why).
+when a walk failed (result.json says why); `sweep` (Monte Carlo trials, docs/reliability.md)
+exits 1 when a trial's walk raised (trials.jsonl says what), its success rates being the finding.
 """
 
 from __future__ import annotations
@@ -126,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="write bench_vision.json and bench_vision.md into this directory")
     vision.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_run(commands)
+    _add_sweep(commands)
     return parser
 
 
@@ -215,6 +219,60 @@ def _run(args) -> int:
     return 0 if result.success else 1
 
 
+def _add_sweep(commands) -> None:
+    sweep = commands.add_parser(
+        "sweep", help="Monte Carlo trials: random disturbances, switching against DS only",
+        description="Walks N trials, each a random bottle or push, box mass and frictions "
+                    "(+-20 %%) drawn from (seed, trial), with the switching controller "
+                    "(walk.policy = graph) and DS only, in sensing mode (configs/exp3.toml). "
+                    "Appends DIR/trials.jsonl as trials finish and resumes from it; writes "
+                    "DIR/summary.json, summary.md and success_vs_<var>.png "
+                    "(docs/reliability.md).")
+    sweep.add_argument("--trials", type=_positive_int, required=True, metavar="N",
+                       help="trials 0..N-1 (a resumed sweep runs those not yet done)")
+    sweep.add_argument("--seed", type=_non_negative_int, default=0, metavar="S",
+                       help="the sweep's seed: trial i draws from numpy's default_rng((S, i)) "
+                            "(default 0)")
+    sweep.add_argument("--out", type=Path, default=Path("out/sweep"), metavar="DIR",
+                       help="output directory (default out/sweep)")
+    backend = sweep.add_mutually_exclusive_group()
+    backend.add_argument("--workers", type=_positive_int, metavar="K",
+                         help="local worker processes (default: the CPU count)")
+    backend.add_argument("--ray", metavar="ADDRESS",
+                         help="run the trials as Ray tasks: 'local' starts Ray on this machine, "
+                              "'auto' joins a running cluster, or a cluster address")
+    sweep.add_argument("--config", type=Path, metavar="FILE",
+                       help="a TOML file over configs/paper.toml and configs/exp3.toml")
+    sweep.add_argument("--set", dest="overrides", action="append", default=[],
+                       metavar="KEY=VALUE", help="override one key (TOML value); repeatable")
+    sweep.add_argument("--plant", choices=RUN_PLANTS, default="hands",
+                       help="the simulated robot (default hands)")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _sweep(args) -> int:
+    from .config import ConfigError, load_config
+    from .experiments.scenarios import OVERLAYS, PLANT_OVERLAYS
+    from .experiments.sweep import SweepError, run_sweep
+
+    try:
+        config = load_config(args.config, args.overrides,
+                             overlays=OVERLAYS["exp3"] + PLANT_OVERLAYS[args.plant])
+    except ConfigError as exc:
+        raise UsageError(str(exc)) from None
+    if args.ray is not None and not args.ray.strip():
+        raise UsageError("--ray: expected an address ('local', 'auto' or host:port)")
+    try:
+        result = run_sweep(config, plant=args.plant, trials=args.trials, seed=args.seed,
+                           out_dir=args.out, workers=args.workers, ray_address=args.ray,
+                           progress=not args.no_progress)
+    except SweepError as exc:
+        raise UsageError(str(exc)) from None
+    print(result.markdown)
+    print(f"\nwrote {', '.join(str(p) for p in result.files)}")
+    return 1 if result.errors else 0
+
+
 def _check_outputs(args) -> None:
     if args.json is not None and not args.json.parent.is_dir():
         raise UsageError(f"--json {args.json}: directory {args.json.parent} does not exist")
@@ -272,6 +330,8 @@ def main(argv=None) -> int:
             return _bench(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "sweep":
+            return _sweep(args)
     except UsageError as exc:
         print(f"pivotcpp: error: {exc}", file=sys.stderr)
         return 2

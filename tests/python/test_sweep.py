@@ -1,0 +1,268 @@
+"""Monte Carlo sweeps (``pivotcpp sweep``, issue 6): the draw is deterministic and independent
+of the number and order of trials; an interrupted sweep resumes losing and repeating nothing
+and refuses a file written by another sweep; summary.json counts what trials.jsonl holds; a
+trial that raises is recorded; the process pool and Ray give the same outcomes.
+
+The closed-loop trials walk two steps with small cameras (a few seconds each)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import pytest
+
+from fake_records import fake_record
+from pivotcpp.config import load_config
+from pivotcpp.experiments import sweep
+
+CHEAP = ("walk.steps=2", "camera.width=160", "camera.height=120", "camera.rate_hz=10")
+CHEAP_SETS = tuple(arg for key in CHEAP for arg in ("--set", key))
+VOLATILE = ("wall_s", "finished_at")  # what may differ between two runs of the same trial
+
+
+def pivotcpp(*args):
+    return subprocess.run([sys.executable, "-m", "pivotcpp.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=600)
+
+
+def read_lines(path):
+    return [json.loads(raw) for raw in path.read_text().splitlines()]
+
+
+def outcome(line, policy):
+    return {k: v for k, v in line[policy].items() if k not in VOLATILE}
+
+
+def cheap_config(*more):
+    return load_config(None, [*CHEAP, *more], overlays=("exp3",))
+
+
+# ---- the draw -------------------------------------------------------------------------------
+
+def test_a_trials_draw_depends_on_its_seed_and_index_only():
+    cfg = cheap_config()
+    forward = [sweep.draw_trial(7, i, cfg) for i in range(40)]
+    backward = [sweep.draw_trial(7, i, cfg) for i in reversed(range(40))][::-1]
+    assert forward == backward
+    assert sweep.draw_trial(7, 5, cfg) == forward[5]
+    assert sweep.draw_trial(8, 5, cfg) != forward[5]
+    assert forward[5] != forward[6]
+    bounds = {name: (lo, hi) for name, lo, hi, _ in sweep.DRAW_VARIABLES}
+    for d in forward:
+        draw, over = d["draw"], d["overrides"]
+        # One disturbance per trial: the other one's magnitude is 0 in the configuration.
+        if draw["kind"] == "bottle":
+            assert over["disturbance.bottle_mass"] > 0 and over["disturbance.push_force"] == 0
+            assert draw["push_force_n"] is None
+        else:
+            assert over["disturbance.push_force"] > 0 and over["disturbance.bottle_mass"] == 0
+            assert draw["bottle_mass_kg"] is None
+            assert over["disturbance.push_direction"][2] < 0  # pressing down
+        for name in ("bottle_mass_kg", "bottle_t_s", "push_force_n", "push_tilt_deg",
+                     "push_t_s"):
+            if draw[name] is not None:
+                assert bounds[name][0] <= draw[name] <= bounds[name][1]
+        assert 0.8 * 1.4 <= over["box.mass"] <= 1.2 * 1.4
+        assert 0.8 * 0.5 <= over["friction.table"] <= 1.2 * 0.5
+        assert 0.8 * 0.8 <= over["friction.hand"] <= 1.2 * 0.8
+    # The +-20 % scales apply to the configured nominal, the rest of the draw is unchanged.
+    heavy = sweep.draw_trial(7, 5, cheap_config("box.mass=2.0"))["draw"]
+    assert heavy["box_mass_kg"] / 2.0 == pytest.approx(forward[5]["draw"]["box_mass_kg"] / 1.4)
+    assert {k: v for k, v in heavy.items() if k != "box_mass_kg"} == {
+        k: v for k, v in forward[5]["draw"].items() if k != "box_mass_kg"}
+
+
+def test_bottles_and_pushes_come_at_even_odds():
+    cfg = cheap_config()
+    kinds = [sweep.draw_trial(1, i, cfg)["draw"]["kind"] for i in range(400)]
+    assert 160 <= kinds.count("bottle") <= 240  # binomial(400, 1/2): +-4 sigma
+
+
+def test_noise_is_drawn_whether_or_not_it_applies(monkeypatch):
+    cfg = cheap_config()
+    with_noise = sweep.draw_trial(3, 4, cfg)
+    assert (with_noise["draw"]["force_std_n"] is not None) == sweep.noise_available()
+    assert ("noise.force_std_n" in with_noise["overrides"]) == sweep.noise_available()
+    monkeypatch.setattr(sweep, "noise_available", lambda: False)
+    without = sweep.draw_trial(3, 4, cfg)
+    assert without["draw"]["force_std_n"] is None and without["draw"]["image_std"] is None
+    assert "noise.force_std_n" not in without["overrides"]
+    # The other variables do not move when the noise keys come or go.
+    rest = {k: v for k, v in with_noise["draw"].items() if k not in ("force_std_n", "image_std")}
+    assert rest == {k: v for k, v in without["draw"].items()
+                    if k not in ("force_std_n", "image_std")}
+
+
+def test_wilson_interval_known_values():
+    # Wilson (1927) score interval, 95 %: 95 of 100 -> [0.8882, 0.9785]; 0 of 2 -> [0, 0.6576].
+    assert sweep.wilson_interval(95, 100) == pytest.approx((0.88825, 0.97846), abs=5e-5)
+    assert sweep.wilson_interval(0, 2) == pytest.approx((0.0, 0.65762), abs=5e-5)
+    assert sweep.wilson_interval(2, 2)[1] == 1.0
+
+
+# ---- a closed-loop sweep, interrupted and resumed --------------------------------------------
+
+@pytest.fixture(scope="module")
+def resumed(tmp_path_factory):
+    """Two trials on the process pool; the last line cut in half (a kill while writing it);
+    then the same command with --trials 3."""
+    out = tmp_path_factory.mktemp("sweep")
+    common = ("--seed", "1", "--out", out, "--workers", "2", *CHEAP_SETS, "--no-progress")
+    first = pivotcpp("sweep", "--trials", "2", *common)
+    assert first.returncode == 0, first.stderr
+    path = out / sweep.TRIALS_NAME
+    raw = path.read_bytes().splitlines(keepends=True)
+    assert len(raw) == 2
+    path.write_bytes(raw[0] + raw[1][: len(raw[1]) // 2])
+    second = pivotcpp("sweep", "--trials", "3", *common)
+    assert second.returncode == 0, second.stderr
+    return SimpleNamespace(out=out, path=path, first_raw=raw,
+                           first=[json.loads(r) for r in raw], second=second)
+
+
+def test_resume_loses_nothing_and_repeats_nothing(resumed):
+    after = resumed.path.read_bytes()
+    assert after.endswith(b"\n")
+    lines = read_lines(resumed.path)
+    assert sorted(line["trial"] for line in lines) == [0, 1, 2]
+    # The complete line stayed as it was; the cut one was run again, with the same outcome.
+    assert after.startswith(resumed.first_raw[0])
+    cut = resumed.first[1]
+    (rerun,) = [line for line in lines if line["trial"] == cut["trial"]]
+    assert rerun["draw"] == cut["draw"]
+    for policy in sweep.POLICIES:
+        assert outcome(rerun, policy) == outcome(cut, policy)
+    # The new trial's draw is the one draw_trial gives it: it does not depend on N.
+    (third,) = [line for line in lines if line["trial"] == 2]
+    assert third["draw"] == sweep.draw_trial(1, 2, cheap_config())["draw"]
+    for line in lines:
+        assert line["error"] is None, line["error"]
+        for policy in sweep.POLICIES:
+            assert isinstance(line[policy]["success"], bool)
+            assert line[policy]["success"] == (line[policy]["failure"] is None)
+            assert line[policy]["duration_s"] > 0
+    assert "3 of 3 trials" in resumed.second.stdout
+
+
+def test_summary_counts_what_the_trials_file_holds(resumed):
+    lines = read_lines(resumed.path)
+    summary = json.loads((resumed.out / sweep.SUMMARY_NAME).read_text())
+    assert summary["trials"] == len(lines) == 3 and summary["seed"] == 1
+    for policy in sweep.POLICIES:
+        wins = sum(line[policy]["success"] for line in lines)
+        assert summary["successes"][policy] == wins
+        assert summary["success_rate"][policy] == wins / 3
+        assert summary["wilson95"][policy] == list(sweep.wilson_interval(wins, 3))
+        failures = sum(summary["failures_by_reason"][policy].values())
+        assert failures == 3 - wins
+    for kind in ("bottle", "push"):
+        assert summary["by_kind"][kind]["trials"] == sum(
+            line["draw"]["kind"] == kind for line in lines)
+    assert summary["config"]["walk"]["steps"] == 2
+    assert summary["plots"], "no plot written"
+    for name in summary["plots"]:
+        assert (resumed.out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "Monte Carlo sweep: 3 of 3 trials" in (resumed.out / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("change, fragment", [
+    (("--seed", "2"), "--seed 1"),
+    (("--seed", "1", "--set", "box.mass=2.0"), "another configuration"),
+])
+def test_a_sweep_does_not_resume_another_sweeps_file(resumed, change, fragment):
+    before = resumed.path.read_bytes()
+    proc = pivotcpp("sweep", "--trials", "4", "--out", resumed.out, *CHEAP_SETS, *change,
+                    "--no-progress")
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pivotcpp: error:"), proc.stderr
+    assert fragment in lines[0]
+    assert resumed.path.read_bytes() == before
+
+
+def test_ray_gives_the_process_pools_outcomes(resumed, tmp_path):
+    proc = pivotcpp("sweep", "--trials", "2", "--seed", "1", "--out", tmp_path, "--ray",
+                    "local", *CHEAP_SETS, "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    by_ray = {line["trial"]: line for line in read_lines(tmp_path / sweep.TRIALS_NAME)}
+    assert sorted(by_ray) == [0, 1]
+    for line in resumed.first:
+        other = by_ray[line["trial"]]
+        assert other["draw"] == line["draw"]
+        for policy in sweep.POLICIES:
+            assert outcome(other, policy) == outcome(line, policy)
+    assert json.loads((tmp_path / sweep.SUMMARY_NAME).read_text())["backend"] == "ray local"
+
+
+# ---- trials that raise ----------------------------------------------------------------------
+
+def flaky_driver(config, plant_name, name, policy, progress=None, video=None):
+    """A plant-free driver (picklable by reference for the workers): trial 1 raises, the
+    others succeed with the switching controller and drag a corner with DS only."""
+    if name.startswith("trial1_"):
+        raise RuntimeError("the plant caught fire")
+    return fake_record(name, policy, modes=["DS", "DS"],
+                       failure=None if policy == "graph" else "a corner dragged 7.7 mm")
+
+
+def test_a_trial_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path):
+    result = sweep.run_sweep(cheap_config(), trials=3, seed=0, out_dir=tmp_path, workers=2,
+                             progress=False, run_walk=flaky_driver)
+    lines = {line["trial"]: line for line in read_lines(tmp_path / sweep.TRIALS_NAME)}
+    assert sorted(lines) == [0, 1, 2]
+    for policy in sweep.POLICIES:
+        assert lines[1][policy]["error"] == "RuntimeError: the plant caught fire"
+    assert "the plant caught fire" in lines[1]["error"]
+    for i in (0, 2):
+        assert lines[i]["error"] is None
+        assert lines[i]["graph"]["success"] and not lines[i]["ds"]["success"]
+    summary = result.summary
+    assert result.errors == summary["errors"] == 1
+    assert summary["successes"] == {"graph": 2, "ds": 0}
+    assert summary["failures_by_reason"]["ds"] == {"a corner dragged # mm": 2,
+                                                   "raised RuntimeError": 1}
+    assert summary["failures_by_reason"]["graph"] == {"raised RuntimeError": 1}
+
+
+def test_a_plant_that_refuses_the_config_is_an_error_line_and_exit_1(tmp_path):
+    # The bottle's place is off the 0.6 x 0.4 m top: the plant raises for every walk.
+    proc = pivotcpp("sweep", "--trials", "2", "--out", tmp_path, "--workers", "1", *CHEAP_SETS,
+                    "--set", "disturbance.bottle_position=[0.5,0.0]", "--no-progress")
+    assert proc.returncode == 1, proc.stderr
+    lines = read_lines(tmp_path / sweep.TRIALS_NAME)
+    assert sorted(line["trial"] for line in lines) == [0, 1]
+    for line in lines:
+        assert line["graph"]["error"].startswith("ValueError: disturbance.bottle_position")
+    summary = json.loads((tmp_path / sweep.SUMMARY_NAME).read_text())
+    assert summary["errors"] == 2 and summary["successes"] == {"graph": 0, "ds": 0}
+
+
+# ---- the command line -----------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--trials", "0"], "--trials"),
+    (["--trials", "two"], "--trials"),
+    ([], "--trials"),
+    (["--trials", "2", "--workers", "2", "--ray", "local"], "not allowed with"),
+    (["--trials", "2", "--workers", "0"], "--workers"),
+    (["--trials", "2", "--ray", " "], "--ray"),
+    (["--trials", "2", "--set", "box.mass=-1"], "box.mass"),
+])
+def test_bad_sweep_arguments_exit_2_with_one_line(args, fragment, tmp_path):
+    proc = pivotcpp("sweep", "--out", tmp_path / "out", *args, "--no-progress")
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pivotcpp"), proc.stderr
+    assert fragment in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_out_must_be_a_directory(tmp_path):
+    taken = tmp_path / "file"
+    taken.write_text("x")
+    proc = pivotcpp("sweep", "--trials", "1", "--out", taken, "--no-progress")
+    assert proc.returncode == 2 and "not a directory" in proc.stderr
+    assert taken.read_text() == "x"
