@@ -280,12 +280,14 @@ _SCHEDULE_WEIGHTS = ("alpha_g", "beta_g", "gamma_g")
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$")
 
 
-def _show(value: Any) -> str:
+def _show(value: Any, depth: int = 0) -> str:
     """A value as TOML spells it: strings quoted, lists in brackets, true/false."""
+    if depth == 8 and isinstance(value, (tuple, list, Mapping)):
+        return "..."  # deep nesting (tomllib builds a.b.c... = 1 without limit): not recursed into
     if isinstance(value, (tuple, list)):
-        return "[" + ", ".join(_show(v) for v in value) + "]"
+        return "[" + ", ".join(_show(v, depth + 1) for v in value) + "]"
     if isinstance(value, Mapping):
-        return "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{k} = {_show(v, depth + 1)}" for k, v in value.items()) + "}"
     if isinstance(value, float):
         return repr(value)
     return json.dumps(value, default=str)  # TOML dates and times print as text
@@ -300,6 +302,14 @@ def _number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _finite(x: int | float) -> bool:
+    """math.isfinite that is False, not OverflowError, for an int beyond the float range."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
 def _check_value(key: str, spec: Key, value: Any) -> Any:
     """The value converted to its stored form, or ConfigError naming the key."""
 
@@ -311,7 +321,7 @@ def _check_value(key: str, spec: Key, value: Any) -> Any:
     if spec.kind == "float":
         if not _number(value):
             raise bad()
-        if not math.isfinite(value) or not spec.in_range(value):
+        if not _finite(value) or not spec.in_range(value):
             raise bad()
         return float(value)
     if spec.kind == "int":
@@ -331,7 +341,7 @@ def _check_value(key: str, spec: Key, value: Any) -> Any:
         if not isinstance(value, list) or len(value) != n:
             raise bad()
         for x in value:
-            if not _number(x) or not math.isfinite(x) or not spec.in_range(x):
+            if not _number(x) or not _finite(x) or not spec.in_range(x):
                 raise bad()
         return tuple(float(x) for x in value)
     if spec.kind == "schedule":
@@ -450,7 +460,7 @@ def _cross_check(values: Mapping[str, Any]) -> None:
                   f" = {_show(centre)} +- table.size/2 = {_show(half)})"))
     dt, period = values["sim.dt"], values["sim.control_period_s"]
     ratio = period / dt
-    rules.append((ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) < 1e-6,
+    rules.append((math.isfinite(ratio) and ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) < 1e-6,
                   f"sim.control_period_s = {_show(period)} must be a whole multiple of sim.dt = "
                   f"{_show(dt)} (the plant steps whole physics steps per tick)"))
     for ok, message in rules:
@@ -562,6 +572,16 @@ def _with_source(source: str, text: str, fn):
         raise ConfigError(f"{where}: {exc}") from None
 
 
+# What tomllib.loads raises for text it refuses: TOMLDecodeError, but also a plain ValueError for an
+# integer of more than 4300 digits (Python's int-from-str limit) and RecursionError for arrays or
+# inline tables nested past the interpreter's recursion limit.
+_TOML_ERRORS = (ValueError, RecursionError)
+
+
+def _toml_reason(exc: Exception) -> str:
+    return "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+
+
 def parse_override(text: str) -> tuple[str, Any]:
     """"dotted.key=value" → (key, value). The value is parsed as TOML (``[0.5, 0.35, 0.25]``,
     ``"qs"``, ``2``, ``true``); a bare word that is not TOML (``qs``) is taken as a string."""
@@ -573,10 +593,10 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise ConfigError(f"{key}: no value after '='")
     try:
         return key, tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError as exc:
+    except _TOML_ERRORS as exc:
         if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", raw):
             return key, raw  # a bare word: the string fallback
-        raise ConfigError(f"{key}: '{raw}' is not a TOML value ({exc})") from None
+        raise ConfigError(f"{key}: '{raw}' is not a TOML value ({_toml_reason(exc)})") from None
 
 
 def _override_layer(text: str) -> dict[str, Any]:
@@ -591,8 +611,8 @@ def _override_layer(text: str) -> dict[str, Any]:
 def _read_toml(text: str, source: str) -> dict[str, Any]:
     try:
         table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: TOML syntax error: {exc}") from None
+    except _TOML_ERRORS as exc:
+        raise ConfigError(f"{source}: TOML syntax error: {_toml_reason(exc)}") from None
     return _with_source(source, "", lambda: _check_layer(_flatten(table)))
 
 

@@ -274,3 +274,41 @@ def test_disturbance_keys_can_be_written_a_level_deeper(tmp_path):
     assert cfg.replace({"disturbance.bottle.mass": 0.5})["disturbance.bottle_mass"] == 0.5
     with pytest.raises(ConfigError, match=r"disturbance\.bottle_mass"):
         load_config(None, ["disturbance.bottle.mass=-1"])
+
+
+# Inputs that raised something other than ConfigError (OverflowError, ValueError, RecursionError)
+# before: make fuzz's targets keep them as regression seeds in tests/fuzz/corpus/config/.
+@pytest.mark.parametrize(
+    "override, fragments",
+    [
+        ("box.mass=" + "1" * 400, ["box.mass must be a number > 0"]),  # beyond a float
+        ("box.size=[0.6, " + "9" * 330 + ", 0.2]", ["box.size must be a list of 3 numbers"]),
+        ("sim.control_period_s=1e307", ["sim.control_period_s", "multiple of sim.dt"]),
+        ("sim.dt=1e-320", ["sim.control_period_s", "multiple of sim.dt = 1e-320"]),  # ratio inf
+        ("sim.seed=" + "7" * 4400, ["sim.seed", "not a TOML value", "4300 digits"]),
+        ("box.size=" + "[" * 3000, ["box.size", "not a TOML value (nested too deeply)"]),
+        ("box.mass={" + "a={" * 400 + "}" * 401, ["box.mass", "nested too deeply"]),
+    ],
+)
+def test_extreme_set_values_are_config_errors(override, fragments):
+    message = one_line_error(load_config, None, [override])
+    for fragment in fragments:
+        assert fragment in message, message[:300]
+
+
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        ("[walk]\nsteps = " + "3" * 4400 + "\n", ["TOML syntax error", "4300 digits"]),
+        ("a = " + "[" * 3000 + "\n", ["TOML syntax error: nested too deeply"]),
+        # tomllib builds a dotted key's tables without recursion: quoting it must not recurse.
+        ("box.mass." + ".".join(["a"] * 1000) + " = 1\n",
+         ["box.mass must be a number > 0", "{a = {a = ", "...}"]),
+    ],
+)
+def test_extreme_files_are_config_errors(tmp_path, text, fragments):
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    message = one_line_error(load_config, path)
+    for fragment in fragments:
+        assert fragment in message, message[:300]
