@@ -88,7 +88,8 @@ void bind_graph(py::module_& m) {
       .value("none", Cause::kNone)
       .value("vision", Cause::kVision)
       .value("force", Cause::kForce)
-      .value("weights", Cause::kWeights);
+      .value("weights", Cause::kWeights)
+      .value("solver", Cause::kSolver);
   py::enum_<Status>(m, "Status", "Outcome of Walker.update / sample_reference")
       .value("ok", Status::kOk)
       .value("done", Status::kDone)

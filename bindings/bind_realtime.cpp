@@ -145,6 +145,10 @@ void bind_realtime(py::module_& m) {
       .def_property_readonly("ticks",
                              [](const ControllerLoop& self) { return self.loop().ticks(); })
       .def_property_readonly("stale_sensor_ticks", &ControllerLoop::stale_sensor_ticks)
+      .def("inject_overrun", &ControllerLoop::inject_overrun, py::arg("extra_s"), py::arg("ticks"),
+           "Fault injection: each of the next `ticks` ticks busy-waits extra_s seconds before "
+           "publishing its command")
+      .def_property_readonly("injected_overruns", &ControllerLoop::injected_overruns)
       .def("stats", [](const ControllerLoop& self) { return stats_dict(self.loop().stats()); });
 }
 

@@ -154,6 +154,34 @@ void bind_runtime(py::module_& m) {
           "last_timings", [](const Controller& self) { return timings_dict(self.last_timings()); },
           "Wall time of the last tick's parts, seconds: graph, mpc, impedance, ik, total")
       .def_property_readonly("state", [](const Controller& self) { return mpc::Vector6d(self.state()); })
+      .def_property_readonly(
+          "faults",
+          [](const Controller& self) {
+            const runtime::FaultCounters& f = self.faults();
+            py::dict d;
+            d["bad_sensor_ticks"] = f.bad_sensor_ticks;
+            d["qp_failures"] = f.qp_failures;
+            d["qp_failure_onsets"] = f.qp_failure_onsets;
+            d["last_qp_failure"] = std::string(qp::to_string(f.last_qp_failure));
+            return d;
+          },
+          "Faults met since start(): bad sensor ticks, failed QPs (and their onsets)")
+      .def(
+          "set_qp_max_iterations",
+          [](Controller& self, int max_iterations) {
+            if (!self.set_qp_max_iterations(max_iterations)) {
+              throw py::value_error("Controller.set_qp_max_iterations: max_iterations must be "
+                                    "> 0, got " + std::to_string(max_iterations));
+            }
+          },
+          py::arg("max_iterations"), "The QP's iteration cap from the next tick on")
+      .def_property_readonly(
+          "qp_max_iterations",
+          [](const Controller& self) { return self.mpc().qp_solver().settings().max_iterations; })
+      .def("inject_qp_fault", &Controller::inject_qp_fault, py::arg("status"),
+           py::arg("until_t_s"),
+           "Fault injection: ticks with sensors t < until_t_s treat the QP as having returned "
+           "`status` (qp.Status; solved clears it)")
       .def(
           "contact_point_body",
           [](const Controller& self, int i) {

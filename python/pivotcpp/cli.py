@@ -197,6 +197,12 @@ def _run(args) -> int:
         raise UsageError(f"--realtime with sensing.enabled ({args.scenario}) is not supported "
                          f"yet: run it without --realtime (its real-time factor is in "
                          f"result.json)")
+    from .experiments.faults import check_fault_config
+
+    try:
+        check_fault_config(config, realtime=args.realtime)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     out = args.out if args.out is not None else Path("out") / args.scenario
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a directory")

@@ -260,6 +260,50 @@ SCHEMA: dict[str, Key] = {
                                 "(0: off)", "s", ge=0.0),
     "realtime.period_s": Key("float", "--realtime: the controller thread's period (the plant "
                              "still steps every sim.control_period_s)", "s", gt=0.0, le=0.1),
+    # issue 6: what the wire between plant and controller does (pivotcpp.experiments.faults)
+    "noise.force_std_n": Key("float", "Gaussian noise on each wrist-force component the "
+                             "controller sees", "N", ge=0.0),
+    "noise.image_std": Key("float", "Gaussian noise added to each camera image's pixels "
+                           "(needs sensing.enabled)", "gray levels", ge=0.0, le=128.0),
+    "fault.camera_dropout_t": Key("float", "no camera frames from this plant time (needs "
+                                  "sensing.enabled); unset: none", "s", ge=0.0, optional=True),
+    "fault.camera_dropout_s": Key("float", "how long the cameras stay dark", "s", gt=0.0),
+    "fault.occluded_face": Key("str", "the box face whose tag is painted over in every image "
+                               "(needs sensing.enabled); unset: none",
+                               choices=("+x", "-x", "+y", "-y", "+z", "-z"), optional=True),
+    "fault.occlusion_t": Key("float", "when the occlusion begins (plant time)", "s", ge=0.0),
+    "fault.occlusion_s": Key("float", "how long the occlusion lasts", "s", gt=0.0),
+    "fault.force_hand": Key("int", "the wrist sensor (hand 1 or 2) that spikes and drifts",
+                            ge=1, le=2),
+    "fault.force_spike_t": Key("float", "a force spike on fault.force_hand from this plant "
+                               "time; unset: none", "s", ge=0.0, optional=True),
+    "fault.force_spike_n": Key("vec3", "the spike, added to the measured force (world)", "N"),
+    "fault.force_spike_s": Key("float", "how long the spike lasts (0.01: one sample)", "s",
+                               gt=0.0),
+    "fault.force_offset_t": Key("float", "a constant force offset on fault.force_hand from "
+                                "this plant time on; unset: none", "s", ge=0.0, optional=True),
+    "fault.force_offset_n": Key("vec3", "the offset, added to the measured force (world)", "N"),
+    "fault.nan_t": Key("float", "NaN in fault.nan_sensor from this plant time; unset: none",
+                       "s", ge=0.0, optional=True),
+    "fault.nan_s": Key("float", "how long the sensor reads NaN", "s", gt=0.0),
+    "fault.nan_sensor": Key("str", "the sensor that reads NaN",
+                            choices=("hand1_force", "hand2_force", "hand1_position",
+                                     "hand2_position", "hand1_velocity", "hand2_velocity",
+                                     "box_quaternion")),
+    "fault.qp_t": Key("float", "the controller's QP fails from this plant time; unset: never",
+                      "s", ge=0.0, optional=True),
+    "fault.qp_s": Key("float", "how long the QP fails", "s", gt=0.0),
+    "fault.qp_kind": Key("str", "how: capped at fault.qp_max_iterations iterations, or its "
+                         "answer discarded as infeasible",
+                         choices=("max_iterations", "infeasible")),
+    "fault.qp_max_iterations": Key("int", "the iteration cap while fault.qp_kind = "
+                                   "\"max_iterations\"", ge=1),
+    "fault.overrun_t": Key("float", "--realtime: from this plant time, fault.overrun_ticks "
+                           "ticks of the controller thread overrun; unset: none", "s", ge=0.0,
+                           optional=True),
+    "fault.overrun_extra_s": Key("float", "how long each overrunning tick busy-waits", "s",
+                                 gt=0.0, le=1.0),
+    "fault.overrun_ticks": Key("int", "how many ticks overrun", ge=1),
     "sim.dt": Key("float", "physics step", "s", gt=0.0, le=0.01),
     "sim.control_period_s": Key("float", "controller tick period (a multiple of sim.dt)", "s",
                                 gt=0.0),

@@ -118,6 +118,16 @@ class RealtimeController:
         """Ticks that found no new sensor snapshot (they reused the previous one)."""
         return self._loop.stale_sensor_ticks
 
+    def inject_overrun(self, extra_s: float, ticks: int) -> None:
+        """Fault injection: each of the next ``ticks`` ticks busy-waits ``extra_s`` seconds
+        before publishing its command (an overrun, counted in stats())."""
+        self._loop.inject_overrun(float(extra_s), int(ticks))
+
+    @property
+    def injected_overruns(self) -> int:
+        """Ticks delayed by inject_overrun so far."""
+        return self._loop.injected_overruns
+
 
 @atexit.register
 def _stop_forgotten_loops() -> None:

@@ -335,4 +335,35 @@ TEST(ControllerLoop, DeliversCommandsAtTheRateAndAllocatesNothing) {
   EXPECT_EQ(command.hand[0].force.size(), 3);
 }
 
+// inject_overrun delays exactly the asked number of ticks past their deadline: the loop counts
+// them as overruns, skips the missed deadlines and goes on ticking.
+TEST(ControllerLoop, InjectedOverrunsAreCountedAndTheLoopGoesOn) {
+  ControllerSettings cs;
+  cs.period_s = 0.002;
+  LoopSettings ls;
+  ls.period_s = 0.002;
+  ControllerLoop rt(cs, ls);
+  rt.start(resting_sensors(cs, 0.0), pivot::graph::WalkTarget{});
+  const auto t0 = Clock::now();
+  while (rt.loop().ticks() < 20 && seconds_since(t0) < 5.0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const std::uint64_t overruns_before = rt.loop().stats().overruns;
+  rt.inject_overrun(0.005, 4);  // 2.5 periods each
+  while (rt.injected_overruns() < 4 && seconds_since(t0) < 5.0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const std::uint64_t ticks_after_faults = rt.loop().ticks();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  rt.stop();
+  const LoopStats st = rt.loop().stats();
+  EXPECT_EQ(rt.injected_overruns(), 4u);
+  EXPECT_GE(st.overruns - overruns_before, 4u);
+  EXPECT_GE(st.missed_deadlines, 8u);
+  EXPECT_GE(st.max_cycle_s, 0.005);
+  EXPECT_GT(rt.loop().ticks(), ticks_after_faults + 20);  // it kept ticking
+  rt.inject_overrun(0.0, 0);  // cleared: nothing more is delayed
+  EXPECT_EQ(rt.injected_overruns(), 4u);
+}
+
 }  // namespace

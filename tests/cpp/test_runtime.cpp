@@ -351,6 +351,101 @@ TEST(ControllerRealtime, TickAllocatesNothing) {
   }
 }
 
+// ---- the QP fallback ---------------------------------------------------------------------------
+// A QP that does not solve: the last solved forces are kept, the failure is counted, and its
+// onset raises one walker detection with cause "solver" (the switching controller re-plans).
+TEST(ControllerFaults, FailedQpKeepsTheLastForcesAndFlagsTheWalker) {
+  const ControllerSettings s;
+  Controller controller(s);
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  Command good;
+  for (int k = 0; k < 10; ++k) {
+    ASSERT_EQ(controller.tick(resting_sensors(s, 0.01 * k), good), TickStatus::kOk);
+  }
+  const Vector3d u0 = controller.mpc().hand1_force(), u1 = controller.mpc().hand2_force();
+  ASSERT_EQ(controller.walker().num_disturbances(), 0);
+  controller.inject_qp_fault(pivot::qp::Status::kInfeasible, 0.145);
+  std::vector<Sensors> inputs;
+  for (int k = 10; k < 15; ++k) inputs.push_back(resting_sensors(s, 0.01 * k));
+  Command c[5];
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 5; ++k) controller.tick(inputs[k], c[k]);
+  Eigen::internal::set_is_malloc_allowed(true);
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(c[k].status, TickStatus::kQpNotSolved) << "tick " << k;
+    EXPECT_EQ(c[k].qp_status, pivot::qp::Status::kInfeasible);
+    // The MPC's forces of the last solved tick, plus the grip squeeze along each normal.
+    for (int i = 0; i < 2; ++i) {
+      const Vector3d u = i == 0 ? u0 : u1;
+      const Vector3d added = c[k].hand[i].force - u;
+      EXPECT_LT((added - added.dot(c[k].hand[i].normal) * c[k].hand[i].normal).norm(), 1e-9);
+    }
+  }
+  EXPECT_EQ(controller.faults().qp_failures, 5);
+  EXPECT_EQ(controller.faults().qp_failure_onsets, 1);
+  EXPECT_EQ(controller.faults().last_qp_failure, pivot::qp::Status::kInfeasible);
+  ASSERT_EQ(controller.walker().num_disturbances(), 1);
+  EXPECT_EQ(controller.walker().disturbance(0).cause, pivot::graph::Cause::kSolver);
+  EXPECT_NEAR(controller.walker().disturbance(0).t, 0.10, 1e-12);
+  EXPECT_STREQ(pivot::graph::to_string(pivot::graph::Cause::kSolver), "solver");
+  // The injection ends at its time: the QP solves again and nothing more is flagged.
+  Command after;
+  EXPECT_EQ(controller.tick(resting_sensors(s, 0.15), after), TickStatus::kOk);
+  EXPECT_EQ(controller.walker().num_disturbances(), 1);
+  // A second run of failures is a second onset.
+  controller.inject_qp_fault(pivot::qp::Status::kMaxIterations, 1.0);
+  controller.tick(resting_sensors(s, 0.16), after);
+  EXPECT_EQ(after.status, TickStatus::kQpNotSolved);
+  EXPECT_EQ(controller.faults().qp_failure_onsets, 2);
+  controller.inject_qp_fault(pivot::qp::Status::kSolved, 0.0);
+  EXPECT_EQ(controller.tick(resting_sensors(s, 0.17), after), TickStatus::kOk);
+}
+
+// The iteration cap is the solver's own: at one iteration it stops with kMaxIterations on a
+// tick that needs more active-set changes; restored, the controller solves again.
+TEST(ControllerFaults, QpIterationCapIsRealAndRestorable) {
+  const ControllerSettings s;
+  Controller controller(s);
+  EXPECT_FALSE(controller.set_qp_max_iterations(0));
+  const int cap = controller.mpc().qp_solver().settings().max_iterations;
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  Command c;
+  int most = 0;
+  for (int k = 0; k < 30; ++k) {
+    controller.tick(resting_sensors(s, 0.01 * k), c);
+    most = std::max(most, c.qp_iterations);
+  }
+  ASSERT_GT(most, 1) << "the test needs ticks that take more than one iteration";
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  ASSERT_TRUE(controller.set_qp_max_iterations(1));
+  int capped = 0;
+  for (int k = 0; k < 30; ++k) {
+    controller.tick(resting_sensors(s, 0.01 * k), c);
+    capped += c.qp_status == pivot::qp::Status::kMaxIterations;
+  }
+  EXPECT_GT(capped, 0);
+  EXPECT_EQ(controller.faults().qp_failures, capped);
+  ASSERT_TRUE(controller.set_qp_max_iterations(cap));
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  for (int k = 0; k < 30; ++k) {
+    EXPECT_EQ(controller.tick(resting_sensors(s, 0.01 * k), c), TickStatus::kOk) << k;
+  }
+  EXPECT_EQ(controller.faults().qp_failures, 0);
+}
+
+TEST(ControllerFaults, BadSensorTicksAreCounted) {
+  const ControllerSettings s;
+  Controller controller(s);
+  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  Command c;
+  Sensors bad = resting_sensors(s, 0.01);
+  bad.hand_force[1].z() = kNaN;
+  controller.tick(bad, c);
+  controller.tick(bad, c);
+  controller.tick(resting_sensors(s, 0.02), c);
+  EXPECT_EQ(controller.faults().bad_sensor_ticks, 2);
+}
+
 // ---- determinism -------------------------------------------------------------------------------
 TEST(ControllerDeterminism, SameSensorsGiveBitIdenticalCommands) {
   const ControllerSettings s;

@@ -28,6 +28,7 @@ const char* to_string(Cause cause) noexcept {
     case Cause::kVision: return "vision";
     case Cause::kForce: return "force";
     case Cause::kWeights: return "weights";
+    case Cause::kSolver: return "solver";
     default: return "none";
   }
 }
@@ -357,7 +358,9 @@ void Walker::on_detection(double t, Cause cause) noexcept {
   disturbed_ = true;
   disturbance_cause_ = cause;
   pending_cause_ = cause;
-  if (settings().retarget_on_disturbance) {
+  // A failing solver does not re-aim the swing in progress (a new manoeuvre on stale forces):
+  // the re-plan takes effect at the next node.
+  if (settings().retarget_on_disturbance && cause != Cause::kSolver) {
     retarget(t);
   } else {
     replan_tail();

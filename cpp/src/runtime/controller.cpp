@@ -238,6 +238,8 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   last_command_.position_reference = box_position_;
   anchor_vertex_ = -1;
   anchor_edge_ = -2;
+  faults_ = FaultCounters{};
+  qp_failing_ = false;
   started_ = true;
 }
 
@@ -271,16 +273,10 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
     command.status = TickStatus::kNotStarted;
     return command.status;
   }
-  if (!sensors_finite(s)) {
-    command = last_command_;
-    command.sensor_sequence = s.sequence;
-    command.status = TickStatus::kBadSensors;
-    return command.status;
-  }
-
   // State: the plant's box_* or the sensing estimator. Ψ with yaw unwrapped near the
   // reference, ω in the body frame.
-  if (!estimate_state(s)) {
+  if (!sensors_finite(s) || !estimate_state(s)) {
+    ++faults_.bad_sensor_ticks;
     command = last_command_;
     command.sensor_sequence = s.sequence;
     command.status = TickStatus::kBadSensors;
@@ -319,11 +315,22 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
                                         contact_[1], settings_.ball_radius_m);
   qp::Status qp_status = qp::Status::kBadInput;
   if (built == mpc::Status::kOk) qp_status = mpc_.solve();
+  if (s.t_s < injected_qp_until_s_) qp_status = injected_qp_status_;
   const bool solved = qp_status == qp::Status::kSolved;
   if (solved) {
     last_force_[0] = mpc_.hand1_force();
     last_force_[1] = mpc_.hand2_force();
+  } else {
+    // Fallback: the last solved forces, and (at the onset of a run of failures) a detection, so
+    // the graph re-plans as for a disturbance: the switching controller slows down to QS.
+    ++faults_.qp_failures;
+    faults_.last_qp_failure = qp_status;
+    if (!qp_failing_) {
+      ++faults_.qp_failure_onsets;
+      if (!walker_.done()) walker_.flag_disturbance(s.t_s, graph::Cause::kSolver);
+    }
   }
+  qp_failing_ = !solved;
   const Clock::time_point t_mpc = Clock::now();
 
   // Hand commands: the ball centres at the reference pose, compliant (impedance) along the face

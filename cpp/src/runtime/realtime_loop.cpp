@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -226,7 +227,22 @@ void ControllerLoop::tick() noexcept {
   if (!sensors_in_.read()) stale_sensor_ticks_.fetch_add(1, std::memory_order_relaxed);
   Command& command = commands_out_.write_buffer();
   controller_.tick(sensors_in_.read_buffer(), command);
+  if (overrun_ticks_.load(std::memory_order_acquire) > 0) {
+    const std::int64_t extra_ns = overrun_ns_.load(std::memory_order_relaxed);
+    if (overrun_ticks_.fetch_sub(1, std::memory_order_acq_rel) > 0 && extra_ns > 0) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::nanoseconds(extra_ns);
+      while (std::chrono::steady_clock::now() < until) {
+      }
+      injected_overruns_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
   commands_out_.publish();
+}
+
+void ControllerLoop::inject_overrun(double extra_s, int ticks) noexcept {
+  const bool on = std::isfinite(extra_s) && extra_s > 0.0 && ticks > 0;
+  overrun_ns_.store(on ? static_cast<std::int64_t>(extra_s * 1e9) : 0, std::memory_order_relaxed);
+  overrun_ticks_.store(on ? ticks : 0, std::memory_order_release);
 }
 
 }  // namespace pivot::runtime

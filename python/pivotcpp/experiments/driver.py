@@ -24,6 +24,7 @@ from .. import _core
 from ..realtime import RealtimeController
 from ..sim import HandsPlant
 from ..sim.sda5f import Sda5fPlant
+from .faults import SensorChannel, check_fault_config
 from .results import Disturbance, Footprint, ModeSwitch, RunRecord, Step
 from .sensing import SensingFeed, apply_sensing_settings
 
@@ -179,6 +180,7 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
                              "sensing scenarios in lockstep (their real-time factor is in "
                              "result.json)")
         return run_walk_realtime(config, plant_name, name, policy, progress, video)
+    check_fault_config(config, realtime=False)
     schedule = sorted(config["graph.schedule"], key=lambda e: e["from_step"])
     distance = config["walk.distance"]
     target = graph.WalkTarget(int(config["walk.steps"]), float(distance or 0.0))
@@ -187,10 +189,12 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         sensors = plant.reset()
         arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
         settings = controller_settings(config, policy, arms)
+        channel = SensorChannel(config, plant)
+        seen = channel.sensors if channel.enabled else (lambda s: s)
         feed = None
         if config["sensing.enabled"]:
             apply_sensing_settings(settings, config)
-            feed = SensingFeed(plant, config)
+            feed = SensingFeed(plant, config, channel)
             feed.capture(float(sensors["t"]), immediate=True)
         ctrl = runtime.Controller(settings)
         t0 = float(sensors["t"])
@@ -200,6 +204,7 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         rec = _Recorder(video, timeout)
         euler_est = []
         applied = -1
+        statuses: dict = {}
         while True:
             t = float(sensors["t"]) - t0
             # Weights that change during the walk (graph.schedule, e.g. the paper's simulation).
@@ -207,13 +212,16 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
                 if k > applied and walker.steps_started >= int(entry["from_step"]):
                     walker.set_cost_weights(_weights(entry))
                     applied = k
+            if channel.enabled:
+                channel.controller(float(sensors["t"]), ctrl)
             if feed is not None:
                 feed.capture(float(sensors["t"]))
-                command = ctrl.tick(feed.sensors(sensors))
+                command = ctrl.tick(feed.sensors(seen(sensors)))
                 euler_est.append(model.euler_from_quaternion(
                     np.asarray(ctrl.estimate["box_quaternion"], float)))
             else:
-                command = ctrl.tick(sensors)
+                command = ctrl.tick(seen(sensors))
+            statuses[command["status"]] = statuses.get(command["status"], 0) + 1
             if rec.add(t, plant, command, sensors):
                 break
             if progress is not None:
@@ -224,6 +232,7 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         wall = time.monotonic() - wall0
     record = _measure(config, name, policy, walker, rec.series, final, t0, rec.t_done, timeout,
                       applied_disturbances)
+    record.faults = _faults(channel, ctrl.faults, statuses, t0, feed)
     if feed is not None:
         record.euler_est_deg = np.degrees(np.asarray(euler_est))
         record.sensing = {"frames": feed.frames, "invalid_frames": feed.invalid,
@@ -252,10 +261,13 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
     distance = config["walk.distance"]
     target = graph.WalkTarget(int(config["walk.steps"]), float(distance or 0.0))
     timeout = float(config["walk.timeout_s"])
+    check_fault_config(config, realtime=True)
     with make_plant(plant_name, config) as plant:
         sensors = plant.reset()
         arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
         settings = controller_settings(config, policy, arms)
+        channel = SensorChannel(config, plant)
+        statuses: dict = {}
         thread_period = float(config["realtime.period_s"])
         settings.period_s = thread_period  # the impedance integrates over the thread's period
         period = float(config["sim.control_period_s"])
@@ -276,9 +288,14 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
                 begun = time.monotonic()
                 t = float(sensors["t"]) - t0
                 sensors["sequence"] = periods + 1
-                rt.write_sensors(sensors)
+                if channel.enabled:
+                    channel.loop(float(sensors["t"]), rt)
+                    rt.write_sensors(channel.sensors(sensors))
+                else:
+                    rt.write_sensors(sensors)
                 command, answered = _answer(rt, periods + 1, thread_period)
                 stale += not answered
+                statuses[command["status"]] = statuses.get(command["status"], 0) + 1
                 for k, entry in enumerate(schedule):
                     if k > applied and int(command["steps_started"]) >= int(entry["from_step"]):
                         rt.set_cost_weights(_weights(entry))
@@ -306,6 +323,9 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
         final = plant.measure()
         record = _measure(config, name, policy, walker, rec.series, final, t0, rec.t_done,
                           timeout, list(getattr(plant, "disturbances_applied", [])))
+        record.faults = _faults(channel, rt.controller.faults, statuses, t0)
+        if record.faults is not None:
+            record.faults["injected_overruns"] = int(rt.injected_overruns)
     sim_s = float(sensors["t"]) - t0
     work = np.asarray(work if work else [0.0])
     record.realtime = {
@@ -342,6 +362,20 @@ def _answer(rt: RealtimeController, sequence: int, thread_period: float):
                 rt.stop()  # re-raises the error the loop parked, if any
             return command, False
         time.sleep(thread_period / 10)
+
+
+def _faults(channel, counters, statuses, t0, feed=None) -> dict | None:
+    """RunRecord.faults: what was injected (times from the walk's start) and what the controller
+    met and answered (its counters, the command statuses it returned); None for a clean run."""
+    counters = dict(counters)
+    if not channel.enabled and not any(counters[k] for k in ("bad_sensor_ticks", "qp_failures")):
+        return None
+    applied = [{**f, "t": f["t"] - t0} for f in channel.applied]
+    out = {"applied": applied, "controller": dict(counters),
+           "statuses": {str(k): int(v) for k, v in sorted(statuses.items())}}
+    if feed is not None:
+        out["dropped_frames"] = channel.dropped_frames
+    return out
 
 
 def _planned_end(walker) -> float:

@@ -25,7 +25,7 @@ __all__ = ["CAUSES", "GAIT_POLICIES", "MODES", "PIVOTS", "Disturbance", "Footpri
 GAIT_POLICIES = ("ds", "qs", "graph")
 MODES = ("DS", "QS")
 PIVOTS = ("left", "right")
-CAUSES = ("force", "vision", "weights")  # what made the graph switch mode
+CAUSES = ("force", "vision", "weights", "solver")  # what made the graph switch mode
 DISTURBANCE_KINDS = ("bottle", "push")
 RESULT_NAME = "result.json"
 
@@ -53,7 +53,8 @@ class Step:
 
 @dataclass(frozen=True)
 class ModeSwitch:
-    """The graph changed gait mode at t (s) because of cause ("force", "vision", "weights")."""
+    """The graph changed gait mode at t (s) because of cause ("force", "vision", "weights",
+    "solver": the QP failed)."""
 
     t: float
     from_mode: str  # "DS" | "QS"
@@ -143,6 +144,9 @@ class RunRecord:
     # and the camera pipeline's figures (frames, estimate time, real-time factor).
     euler_est_deg: np.ndarray | None = None
     sensing: dict[str, Any] | None = None
+    # Runs with noise or injected faults (noise.*, fault.*), or whose controller met a fault:
+    # what was injected and how the controller answered (docs/results-format.md).
+    faults: dict[str, Any] | None = None
 
     def __post_init__(self):
         self.t = np.asarray(self.t, float).reshape(-1)
@@ -176,6 +180,7 @@ class RunRecord:
             **({} if self.sensing is None else {"sensing": {
                 k: (int(v) if k in _SENSING_COUNTS else float(v))
                 for k, v in self.sensing.items()}}),
+            **({} if self.faults is None else {"faults": self.faults}),
         }
 
     def series(self) -> dict[str, np.ndarray]:
@@ -333,8 +338,34 @@ def _validate_realtime(rt: Any, p: str) -> None:
         _text(note, f"{p}.notes[{j}]")
 
 
+_FAULT_COUNTERS = ("bad_sensor_ticks", "qp_failures", "qp_failure_onsets")
+
+
+def _validate_faults(f: Any, p: str) -> None:
+    _keys(f, p, ("applied", "controller", "statuses"), ("dropped_frames", "injected_overruns"))
+    for j, a in enumerate(_list(f["applied"], f"{p}.applied")):
+        _keys(a, f"{p}.applied[{j}]", ("kind", "t", "duration_s"))
+        _text(a["kind"], f"{p}.applied[{j}].kind")
+        _num(a["t"], f"{p}.applied[{j}].t")
+        _num(a["duration_s"], f"{p}.applied[{j}].duration_s", ge=0.0, nullable=True)
+    c = f["controller"]
+    _keys(c, f"{p}.controller", (*_FAULT_COUNTERS, "last_qp_failure"))
+    for key in _FAULT_COUNTERS:
+        _count(c[key], f"{p}.controller.{key}")
+    _text(c["last_qp_failure"], f"{p}.controller.last_qp_failure")
+    if not isinstance(f["statuses"], dict):
+        raise _fail(f"{p}.statuses", "expected an object")
+    for key, n in f["statuses"].items():
+        _count(n, f"{p}.statuses.{key}")
+    for key in ("dropped_frames", "injected_overruns"):
+        if key in f:
+            _count(f[key], f"{p}.{key}")
+
+
 def _validate_run(run: Any, p: str) -> None:
-    _keys(run, p, _RUN_KEYS, ("realtime", "sensing"))
+    _keys(run, p, _RUN_KEYS, ("realtime", "sensing", "faults"))
+    if "faults" in run:
+        _validate_faults(run["faults"], f"{p}.faults")
     if "sensing" in run:
         _keys(run["sensing"], f"{p}.sensing", _SENSING_COUNTS + _SENSING_NUMBERS)
         for key in _SENSING_COUNTS:

@@ -42,13 +42,15 @@ def apply_sensing_settings(settings, config: Mapping) -> None:
 class SensingFeed:
     """Cameras → AprilTag estimate → the controller's sensor dict, for one plant."""
 
-    def __init__(self, plant, config: Mapping):
+    def __init__(self, plant, config: Mapping, channel=None):
         self.plant = plant
+        self.channel = channel  # pivotcpp.experiments.faults.SensorChannel: image faults, noise
         cfg = plant.config
         views = plant.camera_views()
         self.names = list(views)
         cameras = [vision.camera_model(views[n], cfg.camera_width, cfg.camera_height)
                    for n in self.names]
+        self.cameras = dict(zip(self.names, cameras))
         layout = vision.layout_from_face_tags(face_tags(cfg.box_size))
         self.estimator = vision.BoxPoseEstimator(layout, cameras, vision.estimator_settings())
         self.latency_s = float(config["sensing.vision_latency_s"])
@@ -63,11 +65,20 @@ class SensingFeed:
         whose latency has passed (``immediate``: this one at once, e.g. at the start)."""
         if self.plant.frames_due(t):
             images = self.plant.render_cameras()
+            if self.channel is not None and self.channel.enabled:
+                truth = self.plant.measure()
+                pose = (truth["box_position"], _rotation(truth["box_quaternion"]))
+                images = self.channel.images(t, images, self.cameras, pose)
+            if images is None:  # a camera dropout: no frame at all
+                return self._deliver(t)
             estimate = self.estimator.estimate([images[n] for n in self.names], float(t))
             self.frames += 1
             self.invalid += not estimate.valid
             self.detect_s.append(float(estimate.total_time_s))
             self._pending.append((t if immediate else t + self.latency_s, estimate))
+        self._deliver(t)
+
+    def _deliver(self, t: float) -> None:
         while self._pending and self._pending[0][0] <= t + 1e-9:
             self.current = self._pending.popleft()[1]
 
@@ -83,3 +94,10 @@ class SensingFeed:
         else:
             out["vision_valid"] = False
         return out
+
+
+def _rotation(quaternion) -> np.ndarray:
+    """3×3 R from (x, y, z, w)."""
+    from .._core import model
+
+    return np.asarray(model.rotation_from_quaternion(np.asarray(quaternion, float)), float)

@@ -92,7 +92,8 @@ struct Settings {
   /// Detections are ignored for this long after start() (e.g. the hands' initial squeeze).
   double detection_start_delay_s = 0.0;
   /// On a detection during an SS → DS/QS edge, re-aim that edge at the new best node (smoothly,
-  /// from the current reference state) instead of waiting for the next node.
+  /// from the current reference state) instead of waiting for the next node. Not for
+  /// Cause::kSolver (the controller's QP failed): that re-plan waits for the next node.
   bool retarget_on_disturbance = true;
 
   Policy policy = Policy::kGraph;

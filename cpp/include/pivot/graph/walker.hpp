@@ -14,8 +14,10 @@
 namespace pivot::graph {
 
 /// What triggered a detection or a mode switch ("weights": the costs alone).
-enum class Cause { kNone = 0, kVision, kForce, kWeights };
-const char* to_string(Cause cause) noexcept;  ///< "none", "vision", "force", "weights"
+/// kSolver: the controller's QP failed (iteration cap, infeasible); the fallback re-plans like a
+/// detection (the switching controller slows to QS).
+enum class Cause { kNone = 0, kVision, kForce, kWeights, kSolver };
+const char* to_string(Cause cause) noexcept;  ///< "none", "vision", "force", "weights", "solver"
 
 /// Outcome of Walker::update / sample_reference.
 enum class Status {

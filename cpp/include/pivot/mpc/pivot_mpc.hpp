@@ -108,6 +108,7 @@ class PivotMpc {
   Eigen::Vector3d hand1_velocity() const noexcept { return Y_.segment<3>(0); }
   Eigen::Vector3d hand2_velocity() const noexcept { return Y_.segment<3>(3); }
   const qp::DenseQp& qp_solver() const noexcept { return qp_; }
+  qp::DenseQp& qp_solver() noexcept { return qp_; }
 
   // --- the QP and the condensed prediction (valid after update()) ---
   const Eigen::MatrixXd& H() const noexcept { return H_; }

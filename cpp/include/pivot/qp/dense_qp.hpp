@@ -302,6 +302,13 @@ class DenseQp {
   Index n() const noexcept { return n_; }
   Index m() const noexcept { return m_; }
   const Settings& settings() const noexcept { return settings_; }
+  /// Changes the iteration cap between solves (a real-time budget); false and no change unless
+  /// max_iterations > 0.
+  bool set_max_iterations(int max_iterations) noexcept {
+    if (max_iterations <= 0) return false;
+    settings_.max_iterations = max_iterations;
+    return true;
+  }
 
  private:
   using LowerView = Eigen::TriangularView<const MatrixXd, Eigen::Lower>;

@@ -177,6 +177,19 @@ struct ControllerSettings {
   void validate() const;
 };
 
+/// What went wrong since Controller::start, and how the controller answered (tick statuses).
+struct FaultCounters {
+  /// Ticks with NaN/Inf (or missing joints) in the sensors: the previous command was repeated.
+  int bad_sensor_ticks = 0;
+  /// Ticks whose QP did not solve: the last solved forces were reused.
+  int qp_failures = 0;
+  /// Runs of failing QPs; each raised a walker detection with graph::Cause::kSolver (re-plan:
+  /// the switching controller slows to QS).
+  int qp_failure_onsets = 0;
+  /// The last failing QP's status (kNotSolved if none failed).
+  qp::Status last_qp_failure = qp::Status::kNotSolved;
+};
+
 class Controller {
  public:
   explicit Controller(const ControllerSettings& settings);
@@ -213,6 +226,21 @@ class Controller {
   double learnt_load_n(int i) const noexcept { return load_n_[i]; }
   /// The kinematics of the arm serving hand i (0 or 1); requires has_arms().
   const kinematics::ArmKinematics& arm(int i) const { return *arm_[i]; }
+
+  /// Faults met since start() (docs/reliability.md).
+  const FaultCounters& faults() const noexcept { return faults_; }
+  /// The QP's iteration cap from the next tick on (a real-time budget); false and no change
+  /// unless max_iterations > 0. Allocates nothing.
+  bool set_qp_max_iterations(int max_iterations) noexcept {
+    return mpc_.qp_solver().set_max_iterations(max_iterations);
+  }
+  /// Fault injection for tests and robustness studies: every tick with sensors.t_s < until_t_s
+  /// discards the QP's answer as if the solver had returned `status` (kInfeasible,
+  /// kMaxIterations or kBadInput; kSolved clears the injection), so the fallback runs.
+  void inject_qp_fault(qp::Status status, double until_t_s) noexcept {
+    injected_qp_status_ = status;
+    injected_qp_until_s_ = status == qp::Status::kSolved ? -1.0 : until_t_s;
+  }
 
  private:
   bool sensors_finite(const Sensors& s) const noexcept;
@@ -253,6 +281,10 @@ class Controller {
   bool load_changed_ = false;  // a force detection happened: learn the load
   double load_n_[2] = {0.0, 0.0};  // learnt extra vertical force of each hand, N
   double t_prev_ = 0.0;
+  FaultCounters faults_{};
+  bool qp_failing_ = false;  // the previous tick's QP failed too (onsets flag the walker)
+  qp::Status injected_qp_status_ = qp::Status::kSolved;
+  double injected_qp_until_s_ = -1.0;
 };
 
 }  // namespace pivot::runtime

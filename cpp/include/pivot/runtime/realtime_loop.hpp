@@ -147,6 +147,15 @@ class ControllerLoop {
   /// controller itself must not be touched while the loop runs).
   void set_cost_weights(const graph::CostWeights& weights) noexcept { weights_in_.write(weights); }
 
+  /// Fault injection for tests and robustness studies: each of the next `ticks` ticks busy-waits
+  /// `extra_s` seconds after computing its command (before publishing it), as a tick that
+  /// overruns its period would. Thread-safe; ticks <= 0 or extra_s <= 0 clears it.
+  void inject_overrun(double extra_s, int ticks) noexcept;
+  /// Ticks delayed by inject_overrun so far.
+  std::uint64_t injected_overruns() const noexcept {
+    return injected_overruns_.load(std::memory_order_relaxed);
+  }
+
   /// Ticks whose sensors were the same snapshot as the tick before (nothing new written).
   std::uint64_t stale_sensor_ticks() const noexcept {
     return stale_sensor_ticks_.load(std::memory_order_relaxed);
@@ -164,6 +173,9 @@ class ControllerLoop {
   Mailbox<Command> commands_out_;
   Mailbox<graph::CostWeights> weights_in_;
   std::atomic<std::uint64_t> stale_sensor_ticks_{0};
+  std::atomic<std::int64_t> overrun_ns_{0};
+  std::atomic<int> overrun_ticks_{0};
+  std::atomic<std::uint64_t> injected_overruns_{0};
   RealtimeLoop loop_;  // last: its thread stops before the members it uses are destroyed
 };
 

@@ -1,0 +1,316 @@
+"""Sensor noise and injected faults between the plant and the controller (issue 6; the keys are
+``noise.*`` and ``fault.*``, docs/reliability.md).
+
+``SensorChannel(config, plant)`` is the wire from the plant's sensors to the controller. The plant
+stays truthful (its own record, ``plant.measure()``, is never touched); what the controller is
+given goes through the channel:
+
+* ``sensors(s)``: Gaussian noise on each wrist-force component (``noise.force_std_n``), a force
+  offset (``fault.force_offset_*``) and spike (``fault.force_spike_*``) on one hand, and NaN in one
+  sensor for a while (``fault.nan_*``);
+* ``images(t, images)``: Gaussian noise on the camera images (``noise.image_std``), one face's
+  tag painted over (``fault.occluded_face``, ``fault.occlusion_*``) and camera dropout
+  (``fault.camera_dropout_*``: no frame at all);
+* ``controller(t, ctrl)``: the QP capped at ``fault.qp_max_iterations`` iterations, or its answer
+  discarded as infeasible, during ``[fault.qp_t, fault.qp_t + fault.qp_s)``;
+* ``loop(t, rt)`` (``--realtime`` only): ``fault.overrun_ticks`` ticks of the controller thread
+  that each overrun their period by ``fault.overrun_extra_s``.
+
+Times are plant time, as for ``disturbance.*``. ``applied`` lists each fault as it began
+(``{"kind", "t", "duration_s"}``) for the run's record. The noise draws come from a generator
+seeded by ``sim.seed``, so a run is repeatable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+__all__ = ["FAULT_KINDS", "MATRIX", "SensorChannel", "check_fault_config", "matrix_markdown",
+           "run_matrix"]
+
+FAULT_KINDS = ("camera_dropout", "occlusion", "force_spike", "force_offset", "nan", "qp",
+               "overrun")
+_CAMERA_FAULTS = ("fault.camera_dropout_t", "fault.occluded_face")
+_ALWAYS_S = 1e9  # "until the end of the run"
+
+
+def check_fault_config(config: Mapping, realtime: bool) -> None:
+    """Raises ValueError (one line, naming the key) for faults the run cannot inject: camera
+    faults without cameras (sensing.enabled = false), a thread overrun without --realtime."""
+    for key in _CAMERA_FAULTS:
+        if config[key] is not None and not config["sensing.enabled"]:
+            raise ValueError(f"{key} is set but the controller does not use the cameras: set "
+                             "sensing.enabled = true (or unset the key)")
+    if config["noise.image_std"] > 0 and not config["sensing.enabled"]:
+        raise ValueError("noise.image_std > 0 but the controller does not use the cameras: set "
+                         "sensing.enabled = true (or noise.image_std = 0)")
+    if config["fault.qp_t"] is not None and realtime:
+        raise ValueError("fault.qp_t changes the controller's QP, which the real-time thread "
+                         "owns while it runs: inject it in lockstep (without --realtime)")
+    if config["fault.overrun_t"] is not None and not realtime:
+        raise ValueError("fault.overrun_t overruns the controller thread's ticks: run with "
+                         "--realtime (or unset the key)")
+
+
+class _Window:
+    """[t, t + duration) of plant time, or never (t None)."""
+
+    def __init__(self, t, duration):
+        self.t = None if t is None else float(t)
+        self.duration = float(duration)
+
+    def active(self, t: float) -> bool:
+        return self.t is not None and self.t - 1e-9 <= t < self.t + self.duration - 1e-9
+
+
+class SensorChannel:
+    """Noise and faults on what the controller sees of one plant (see the module's doc)."""
+
+    def __init__(self, config: Mapping, plant=None):
+        self.config = config
+        self.rng = np.random.default_rng([int(config["sim.seed"]), 0x6E6F15E])
+        self.force_std = float(config["noise.force_std_n"])
+        self.image_std = float(config["noise.image_std"])
+        hand = int(config["fault.force_hand"])
+        self.force_key = f"hand{hand}_force"
+        self.spike = _Window(config["fault.force_spike_t"], config["fault.force_spike_s"])
+        self.spike_n = np.asarray(config["fault.force_spike_n"], float)
+        self.offset = _Window(config["fault.force_offset_t"], _ALWAYS_S)
+        self.offset_n = np.asarray(config["fault.force_offset_n"], float)
+        self.nan = _Window(config["fault.nan_t"], config["fault.nan_s"])
+        self.nan_key = str(config["fault.nan_sensor"])
+        self.dropout = _Window(config["fault.camera_dropout_t"], config["fault.camera_dropout_s"])
+        face = config["fault.occluded_face"]
+        self.occlusion = _Window(config["fault.occlusion_t"] if face is not None else None,
+                                 config["fault.occlusion_s"])
+        self.occluded_corners = None
+        if face is not None:
+            from ..sim.tags import face_tags  # (here: pivotcpp.sim imports pybullet)
+
+            self.occluded_corners = face_tags(config["box.size"])[face].corners_body()
+        self.qp = _Window(config["fault.qp_t"], config["fault.qp_s"])
+        self.qp_kind = str(config["fault.qp_kind"])
+        self.qp_max_iterations = int(config["fault.qp_max_iterations"])
+        self.overrun_t = config["fault.overrun_t"]
+        self.overrun_extra_s = float(config["fault.overrun_extra_s"])
+        self.overrun_ticks = int(config["fault.overrun_ticks"])
+        self.plant = plant
+        self.applied: list[dict] = []
+        self.dropped_frames = 0
+        self._began: set = set()
+        self._qp_on = False
+        self._qp_default_iterations = None
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the channel changes anything at all (a plain run skips it)."""
+        windows = (self.spike, self.offset, self.nan, self.dropout, self.occlusion, self.qp)
+        return (self.force_std > 0 or self.image_std > 0 or self.overrun_t is not None
+                or any(w.t is not None for w in windows))
+
+    def _begin(self, kind: str, t: float, duration: float) -> None:
+        if kind not in self._began:
+            self._began.add(kind)
+            self.applied.append({"kind": kind, "t": float(t),
+                                 "duration_s": None if duration >= _ALWAYS_S else duration})
+
+    # ---------------------------------------------------------------- sensors
+    def sensors(self, s: Mapping) -> dict:
+        """A copy of the sensor dict as the controller sees it."""
+        out = dict(s)
+        t = float(s["t"])
+        if self.force_std > 0:
+            for key in ("hand1_force", "hand2_force"):
+                out[key] = (np.asarray(out[key], float)
+                            + self.rng.normal(0.0, self.force_std, 3))
+        if self.offset.active(t):
+            self._begin("force_offset", t, _ALWAYS_S)
+            out[self.force_key] = np.asarray(out[self.force_key], float) + self.offset_n
+        if self.spike.active(t):
+            self._begin("force_spike", t, self.spike.duration)
+            out[self.force_key] = np.asarray(out[self.force_key], float) + self.spike_n
+        if self.nan.active(t):
+            self._begin("nan", t, self.nan.duration)
+            if self.nan_key not in out:
+                raise ValueError(f"fault.nan_sensor = {self.nan_key!r}: this plant's sensors have "
+                                 f"no such key (they have {', '.join(sorted(out))})")
+            out[self.nan_key] = np.full(np.shape(out[self.nan_key]), np.nan)
+        return out
+
+    # ---------------------------------------------------------------- cameras
+    def images(self, t: float, images: Mapping, cameras: Mapping | None = None,
+               box_pose=None):
+        """The frames the estimator gets: None during a camera dropout (no frame at all), else
+        the images with the occluded tag painted over and noise added. cameras: name →
+        pivotcpp.vision.CameraModel (``K``, ``T_camera_world``) and box_pose (position, 3×3 R,
+        the plant's truth: the occluder is in the scene) are needed for the occlusion."""
+        if self.dropout.active(t):
+            self._begin("camera_dropout", t, self.dropout.duration)
+            self.dropped_frames += 1
+            return None
+        out = dict(images)
+        if self.occluded_corners is not None and self.occlusion.active(t):
+            self._begin("occlusion", t, self.occlusion.duration)
+            p, R = box_pose
+            world = np.asarray(p, float) + self.occluded_corners @ np.asarray(R, float).T
+            for name, cam in cameras.items():
+                out[name] = _paint_over(out[name], world, cam)
+        if self.image_std > 0:
+            for name, img in out.items():
+                noisy = img.astype(np.float32) + self.rng.normal(0.0, self.image_std, img.shape)
+                out[name] = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+        return out
+
+    # ---------------------------------------------------------------- controller
+    def controller(self, t: float, ctrl) -> None:
+        """Starts or ends the QP fault on a runtime.Controller (lockstep runs)."""
+        from .._core import qp
+
+        on = self.qp.active(t)
+        if on and not self._qp_on:
+            self._begin("qp_" + self.qp_kind, t, self.qp.duration)
+            if self.qp_kind == "max_iterations":
+                self._qp_default_iterations = int(ctrl.qp_max_iterations)
+                ctrl.set_qp_max_iterations(self.qp_max_iterations)
+            else:
+                ctrl.inject_qp_fault(qp.Status.infeasible, self.qp.t + self.qp.duration)
+        elif not on and self._qp_on and self._qp_default_iterations is not None:
+            ctrl.set_qp_max_iterations(self._qp_default_iterations)
+            self._qp_default_iterations = None
+        self._qp_on = on
+
+    def loop(self, t: float, rt) -> None:
+        """Starts the thread overrun on a RealtimeController (--realtime runs)."""
+        if self.overrun_t is not None and t >= float(self.overrun_t) - 1e-9 \
+                and "overrun" not in self._began:
+            self._begin("overrun", t, self.overrun_ticks * self.overrun_extra_s)
+            rt.inject_overrun(self.overrun_extra_s, self.overrun_ticks)
+
+
+def _paint_over(image: np.ndarray, corners_world: np.ndarray, camera) -> np.ndarray:
+    """The image with the quadrilateral's bounding box (its projection, grown by 10 %) filled
+    with mid grey: an object in front of the tag. Corners behind the camera: unchanged."""
+    T = np.asarray(camera.T_camera_world, float)
+    K = np.asarray(camera.K, float)
+    pc = corners_world @ T[:3, :3].T + T[:3, 3]
+    if np.any(pc[:, 2] <= 1e-6):
+        return image
+    uv = (pc @ K.T)[:, :2] / pc[:, 2:3]
+    lo, hi = uv.min(axis=0), uv.max(axis=0)
+    grow = 0.1 * (hi - lo)
+    h, w = image.shape[:2]
+    u0, v0 = (int(np.clip(np.floor(x), 0, n)) for x, n in zip(lo - grow, (w, h)))
+    u1, v1 = (int(np.clip(np.ceil(x) + 1, 0, n)) for x, n in zip(hi + grow, (w, h)))
+    if u1 <= u0 or v1 <= v0:
+        return image
+    out = image.copy()
+    out[v0:v1, u0:u1] = 128
+    return out
+
+
+# The closed-loop fault matrix of docs/reliability.md: (what, overlays, --set values, policy,
+# --realtime). Two-step walks on the hands plant; exp3's small cameras without its push.
+MATRIX = (
+    ("camera dropout 0.5 s at 0.8 s", ("exp3",),
+     ["fault.camera_dropout_t=0.8", "fault.camera_dropout_s=0.5"], "graph", False),
+    ("top tag (+z) occluded, whole run", ("exp3",), ['fault.occluded_face="+z"'], "graph", False),
+    ("front tag (+x) occluded, whole run", ("exp3",), ['fault.occluded_face="+x"'], "graph",
+     False),
+    ("force spike +60 N (z), one sample at 1.0 s", ("exp3",), ["fault.force_spike_t=1.0"],
+     "graph", False),
+    ("force offset +3 N (z) from the start", ("exp3",), ["fault.force_offset_t=0.0"], "graph",
+     False),
+    ("force noise 1 N, image noise 2 levels", ("exp3",),
+     ["noise.force_std_n=1.0", "noise.image_std=2"], "graph", False),
+    ("NaN hand force, 1 sample at 1.0 s", ("exp1",), ["fault.nan_t=1.0"], "graph", False),
+    ("NaN hand force, 5 samples at 1.0 s", ("exp1",), ["fault.nan_t=1.0", "fault.nan_s=0.05"],
+     "graph", False),
+    ("NaN hand position, 5 samples at 1.0 s", ("exp1",),
+     ["fault.nan_t=1.0", "fault.nan_s=0.05", "fault.nan_sensor=hand1_position"], "graph", False),
+    ("QP infeasible 0.2 s at 1.0 s", ("exp1",), ["fault.qp_t=1.0", "fault.qp_kind=infeasible"],
+     "graph", False),
+    ("QP infeasible 0.2 s at 1.5 s", ("exp1",), ["fault.qp_t=1.5", "fault.qp_kind=infeasible"],
+     "graph", False),
+    ("QP infeasible 0.2 s at 1.0 s, DS only", ("exp1",),
+     ["fault.qp_t=1.0", "fault.qp_kind=infeasible"], "ds", False),
+    ("QP capped at 1 iteration, 0.5 s at 0.6 s", ("exp1",), ["fault.qp_t=0.6", "fault.qp_s=0.5"],
+     "graph", False),
+    ("10 thread ticks overrun by 5 ms at 1.0 s", ("exp1",), ["fault.overrun_t=1.0"], "ds", True),
+)
+
+
+def run_matrix(progress: bool = True) -> list[dict]:
+    """Walks every MATRIX case; one dict per case (the plant's verdict and the fault counts)."""
+    import time
+
+    from tqdm import tqdm
+
+    from ..config import load_config
+    from .driver import run_walk
+
+    rows = []
+    for name, overlays, sets, policy, realtime in tqdm(MATRIX, disable=not progress,
+                                                       desc="faults", unit="walk"):
+        base = ["walk.steps=2"] + (["disturbance.push_force=0"] if "exp3" in overlays else [])
+        config = load_config(None, base + list(sets), overlays=overlays)
+        wall = time.monotonic()
+        run = run_walk(config, "hands", "fault", policy, realtime=realtime)
+        faults = run.faults or {}
+        rows.append({
+            "case": name, "policy": policy, "realtime": realtime, "set": list(sets),
+            "success": run.success, "failure": run.failure, "duration_s": run.duration_s,
+            "final_position_error_m": run.final_position_error_m,
+            "max_support_slip_m": run.max_support_slip_m,
+            "modes": [s.mode for s in run.steps],
+            "switches": [{"t": m.t, "cause": m.cause} for m in run.mode_switches],
+            "statuses": faults.get("statuses", {}),
+            "dropped_frames": faults.get("dropped_frames"),
+            "thread_overruns": (run.realtime or {}).get("overruns"),
+            "wall_s": time.monotonic() - wall})
+    return rows
+
+
+def matrix_markdown(rows: list[dict]) -> str:
+    lines = ["| fault | policy | result | time (s) | final error (mm) | steps | switches "
+             "| fault ticks |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        st = r["statuses"]
+        ticks = ", ".join(f"{k} {v}" for k, v in st.items() if k not in ("ok", "done"))
+        extra = [f"{r['dropped_frames']} frame sets dropped"] if r["dropped_frames"] else []
+        extra += [f"{r['thread_overruns']} thread overruns"] if r["thread_overruns"] else []
+        switches = ", ".join(f"{s['cause']} at {s['t']:.2f} s" for s in r["switches"]) or "—"
+        lines.append(
+            f"| {r['case']} | {r['policy']}{' (realtime)' if r['realtime'] else ''} | "
+            f"{'success' if r['success'] else 'FAIL: ' + str(r['failure'])} | "
+            f"{r['duration_s']:.2f} | {1000 * r['final_position_error_m']:.1f} | "
+            f"{' '.join(r['modes'])} | "
+            f"{switches} | "
+            f"{'; '.join(filter(None, [ticks, *extra])) or '—'} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    """``python -m pivotcpp.experiments.faults [--out DIR]``: the fault matrix, as a Markdown
+    table on stdout and DIR/faults.json + DIR/faults.md."""
+    import argparse
+    import json
+    from pathlib import Path
+
+    parser = argparse.ArgumentParser(prog="python -m pivotcpp.experiments.faults",
+                                     description="Walk the closed-loop fault matrix")
+    parser.add_argument("--out", type=Path, default=Path("out/faults"))
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    rows = run_matrix(progress=not args.no_progress)
+    table = matrix_markdown(rows)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "faults.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (args.out / "faults.md").write_text(table)
+    print(table)
+    return 0 if all(r["success"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
