@@ -416,21 +416,23 @@ TEST(ControllerFaults, QpIterationCapIsRealAndRestorable) {
     most = std::max(most, c.qp_iterations);
   }
   ASSERT_GT(most, 1) << "the test needs ticks that take more than one iteration";
-  controller.start(resting_sensors(s, 0.0), WalkTarget{});
-  ASSERT_TRUE(controller.set_qp_max_iterations(1));
+  // The same ticks on a fresh (cold) controller capped at one iteration.
+  Controller capped_controller(s);
+  ASSERT_TRUE(capped_controller.set_qp_max_iterations(1));
+  capped_controller.start(resting_sensors(s, 0.0), WalkTarget{});
   int capped = 0;
   for (int k = 0; k < 30; ++k) {
-    controller.tick(resting_sensors(s, 0.01 * k), c);
+    capped_controller.tick(resting_sensors(s, 0.01 * k), c);
     capped += c.qp_status == pivot::qp::Status::kMaxIterations;
   }
   EXPECT_GT(capped, 0);
-  EXPECT_EQ(controller.faults().qp_failures, capped);
-  ASSERT_TRUE(controller.set_qp_max_iterations(cap));
-  controller.start(resting_sensors(s, 0.0), WalkTarget{});
+  EXPECT_EQ(capped_controller.faults().qp_failures, capped);
+  ASSERT_TRUE(capped_controller.set_qp_max_iterations(cap));
+  capped_controller.start(resting_sensors(s, 0.0), WalkTarget{});
   for (int k = 0; k < 30; ++k) {
-    EXPECT_EQ(controller.tick(resting_sensors(s, 0.01 * k), c), TickStatus::kOk) << k;
+    EXPECT_EQ(capped_controller.tick(resting_sensors(s, 0.01 * k), c), TickStatus::kOk) << k;
   }
-  EXPECT_EQ(controller.faults().qp_failures, 0);
+  EXPECT_EQ(capped_controller.faults().qp_failures, 0);
 }
 
 TEST(ControllerFaults, BadSensorTicksAreCounted) {
