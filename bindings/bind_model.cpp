@@ -72,6 +72,7 @@ void bind_model(py::module_& m) {
   py::class_<ConvexPolyhedron>(m, "ConvexPolyhedron",
                                "A convex polyhedron in its body frame (origin at the CoM)")
       .def(py::init([](const DoubleArray& vertices, std::vector<Face> faces) {
+             vertices.require_numbers("vertices");
              if (vertices.ndim() != 2 || vertices.shape(1) != 3) {
                throw py::value_error("vertices: expected shape (N, 3), got " +
                                      shape_string(vertices));

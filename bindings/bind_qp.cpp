@@ -24,6 +24,7 @@ py::ssize_t dim(const DoubleArray& a, int axis) { return a.ndim() > axis ? a.sha
 // "H has shape (4, 3), expected (4, 4)": the same wording as DenseQp::check_shapes.
 // (The caller maps the data; for vectors only the element count matters.)
 void require(const DoubleArray& a, const char* name, std::initializer_list<py::ssize_t> shape) {
+  a.require_numbers(name);
   bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
   std::string expected = "(";
   py::ssize_t i = 0;
@@ -64,6 +65,8 @@ qp::Result solve_with(qp::DenseQp& solver, const DoubleArray& H, const DoubleArr
 
 qp::Result solve_once(const DoubleArray& H, const DoubleArray& g, const DoubleArray& C,
                       const DoubleArray& l, const DoubleArray& u, const qp::Settings& settings) {
+  H.require_numbers("H");
+  C.require_numbers("C");
   if (H.ndim() != 2 || dim(H, 0) != dim(H, 1)) {
     throw py::value_error("H has shape " + shape_string(H) + ", expected a square (n, n)");
   }

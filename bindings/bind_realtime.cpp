@@ -94,7 +94,7 @@ void bind_realtime(py::module_& m) {
            py::arg("loop"))
       .def(
           "start",
-          [](ControllerLoop& self, const std::optional<py::dict>& sensors,
+          [](ControllerLoop& self, const std::optional<py::object>& sensors,
              const std::optional<graph::WalkTarget>& target) {
             if (sensors) {
               self.start(to_sensors(*sensors, self.controller()), target.value_or(graph::WalkTarget{}));
@@ -110,7 +110,7 @@ void bind_realtime(py::module_& m) {
            "Stops and joins the thread; re-raises an error the loop parked")
       .def(
           "write_sensors",
-          [](ControllerLoop& self, const py::dict& sensors) {
+          [](ControllerLoop& self, const py::object& sensors) {
             self.write_sensors(to_sensors(sensors, self.controller()));
           },
           py::arg("sensors"))

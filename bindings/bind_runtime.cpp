@@ -109,13 +109,13 @@ void bind_runtime(py::module_& m) {
       .def(py::init<const ControllerSettings&>(), py::arg("settings"))
       .def(
           "start",
-          [](Controller& self, const py::dict& sensors, const graph::WalkTarget& target) {
+          [](Controller& self, const py::object& sensors, const graph::WalkTarget& target) {
             self.start(to_sensors(sensors, self), target);
           },
           py::arg("sensors"), py::arg("target"))
       .def(
           "tick",
-          [](Controller& self, const py::dict& sensors) {
+          [](Controller& self, const py::object& sensors) {
             const Sensors s = to_sensors(sensors, self);
             Command c;
             {

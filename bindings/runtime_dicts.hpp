@@ -19,8 +19,50 @@ inline Eigen::Vector3d vec3(const py::dict& d, const std::string& key) {
   return to_vec3(DoubleArray::ensure(d[key.c_str()]), key.c_str());
 }
 
+inline std::string python_type(const py::handle& value) {
+  return py::str(py::type::of(value).attr("__name__"));
+}
+
+/// `d[key]` as a number: a Python or numpy int or float (not a bool, not a string); NaN passes
+/// (the tick reports it as bad sensors). TypeError naming the key otherwise.
+inline double number(const py::dict& d, const char* key, const char* what) {
+  const py::handle value = d[key];
+  py::detail::make_caster<double> caster;
+  if (py::isinstance<py::bool_>(value) || py::isinstance<py::str>(value) ||
+      !caster.load(value, true)) {
+    throw py::type_error(std::string("sensors: '") + key + "' expected a number (" + what +
+                         "), got a " + python_type(value));
+  }
+  return py::detail::cast_op<double>(caster);
+}
+
+/// `d[key]` as a flag: True/False (Python or numpy), or the integers 0 and 1.
+inline bool flag(const py::dict& d, const char* key) {
+  const py::handle value = d[key];
+  const std::string type = python_type(value);
+  if (type == "bool" || type == "bool_") {  // Python's bool, numpy's bool (bool_ before 2.0)
+    return value.cast<bool>();
+  }
+  if (py::isinstance<py::int_>(value)) {
+    const auto i = value.cast<long long>();
+    if (i == 0 || i == 1) return i == 1;
+  }
+  throw py::type_error(std::string("sensors: '") + key + "' expected True or False, got " +
+                       std::string(py::repr(value)) + " (a " + python_type(value) + ")");
+}
+
+/// The sensors argument: a dict (TypeError naming it otherwise).
+inline py::dict sensors_dict(const py::handle& sensors) {
+  if (!py::isinstance<py::dict>(sensors)) {
+    throw py::type_error("sensors: expected a dict of the plant's sensor samples (t, box_*, "
+                         "hand1_*, hand2_*), got a " + python_type(sensors));
+  }
+  return py::reinterpret_borrow<py::dict>(sensors);
+}
+
 /// `arm<i>_joint_position` (hand i's arm), when the controller drives arms: exactly the arm's
-/// joint count, finite (ValueError naming the key otherwise).
+/// joint count (ValueError naming the key otherwise). NaN passes, as in every sample: the tick
+/// answers it with the status bad_sensors (start() refuses it).
 inline void read_joints(const py::dict& d, const runtime::Controller& controller,
                         runtime::Sensors& s) {
   for (int i = 0; i < 2; ++i) {
@@ -30,9 +72,7 @@ inline void read_joints(const py::dict& d, const runtime::Controller& controller
       throw py::value_error("sensors: missing key '" + key + "' (" + std::to_string(n) +
                             " joint positions, rad): this controller drives arms");
     }
-    const Eigen::VectorXd q = to_vector(DoubleArray::ensure(d[key.c_str()]), key.c_str(), n);
-    if (!q.allFinite()) throw py::value_error("sensors: '" + key + "' contains NaN or Inf");
-    s.joint_position[i] = q;
+    s.joint_position[i] = to_vector(DoubleArray::ensure(d[key.c_str()]), key.c_str(), n);
   }
 }
 
@@ -41,8 +81,16 @@ inline void read_joints(const py::dict& d, const runtime::Controller& controller
 inline runtime::Sensors to_sensors(const py::dict& d, bool box_optional = false) {
   runtime::Sensors s;
   if (!d.contains("t")) throw py::value_error("sensors: missing key 't' (time, s)");
-  s.t_s = d["t"].cast<double>();
-  if (d.contains("sequence")) s.sequence = d["sequence"].cast<std::uint64_t>();
+  s.t_s = number(d, "t", "time, s");
+  if (d.contains("sequence")) {
+    const py::handle seq = d["sequence"];
+    py::detail::make_caster<std::uint64_t> caster;
+    if (py::isinstance<py::bool_>(seq) || !caster.load(seq, false)) {
+      throw py::type_error("sensors: 'sequence' expected an integer >= 0, got " +
+                           std::string(py::repr(seq)) + " (a " + python_type(seq) + ")");
+    }
+    s.sequence = py::detail::cast_op<std::uint64_t>(caster);
+  }
   if (!box_optional || d.contains("box_position")) {
     s.box_position = vec3(d, "box_position");
     if (!d.contains("box_quaternion")) {
@@ -58,7 +106,7 @@ inline runtime::Sensors to_sensors(const py::dict& d, bool box_optional = false)
     s.hand_velocity[i] = vec3(d, h + "velocity");
     s.hand_force[i] = vec3(d, h + "force");
     const std::string contact = h + "in_contact";
-    s.hand_in_contact[i] = d.contains(contact.c_str()) ? d[contact.c_str()].cast<bool>() : true;
+    s.hand_in_contact[i] = d.contains(contact.c_str()) ? flag(d, contact.c_str()) : true;
     const std::string quat = h + "quaternion";
     if (d.contains(quat.c_str())) {
       s.hand_quaternion[i] = to_vec4(DoubleArray::ensure(d[quat.c_str()]), quat.c_str());
@@ -66,10 +114,10 @@ inline runtime::Sensors to_sensors(const py::dict& d, bool box_optional = false)
   }
   // The cameras' newest estimate (sensing mode): vision_valid, vision_t, vision_position,
   // vision_quaternion; absent = no sample.
-  if (d.contains("vision_valid") && d["vision_valid"].cast<bool>()) {
+  if (d.contains("vision_valid") && flag(d, "vision_valid")) {
     s.vision.valid = true;
     if (!d.contains("vision_t")) throw py::value_error("sensors: 'vision_valid' needs 'vision_t'");
-    s.vision.t_s = d["vision_t"].cast<double>();
+    s.vision.t_s = number(d, "vision_t", "the frame's time, s");
     s.vision.position = vec3(d, "vision_position");
     if (!d.contains("vision_quaternion")) {
       throw py::value_error("sensors: 'vision_valid' needs 'vision_quaternion' (x, y, z, w)");
@@ -80,7 +128,9 @@ inline runtime::Sensors to_sensors(const py::dict& d, bool box_optional = false)
   return s;
 }
 
-inline runtime::Sensors to_sensors(const py::dict& d, const runtime::Controller& controller) {
+inline runtime::Sensors to_sensors(const py::handle& sensors,
+                                   const runtime::Controller& controller) {
+  const py::dict d = sensors_dict(sensors);
   runtime::Sensors s = to_sensors(d, controller.sensing());
   if (controller.sensing() && !controller.has_arms()) {
     for (int i = 1; i <= 2; ++i) {
