@@ -50,9 +50,10 @@ void IkSettings::validate() const {
   require(posture_gain >= 0 && std::isfinite(posture_gain), "posture_gain", posture_gain, ">= 0");
   require(max_step_rad > 0 && std::isfinite(max_step_rad), "max_step_rad", max_step_rad, "> 0");
   require(max_iterations >= 1, "max_iterations", max_iterations, ">= 1");
-  require(position_tolerance_m > 0, "position_tolerance_m", position_tolerance_m, "> 0");
-  require(orientation_tolerance_rad > 0, "orientation_tolerance_rad", orientation_tolerance_rad,
-          "> 0");
+  require(position_tolerance_m > 0 && std::isfinite(position_tolerance_m), "position_tolerance_m",
+          position_tolerance_m, "> 0");
+  require(orientation_tolerance_rad > 0 && std::isfinite(orientation_tolerance_rad),
+          "orientation_tolerance_rad", orientation_tolerance_rad, "> 0");
 }
 
 ArmKinematics::ArmKinematics(const std::string& urdf_path, const std::string& base_link,
@@ -105,6 +106,20 @@ void ArmKinematics::build(const UrdfModel& model, int min_joints) {
       if (uj->type != urdf::Joint::CONTINUOUS) {
         lower_(i) = uj->limits->lower;
         upper_(i) = uj->limits->upper;
+        // urdfdom reads a <limit> without lower and upper as [0, 0]: a joint that cannot move.
+        if (!(lower_(i) < upper_(i))) {
+          throw std::invalid_argument(
+              "kinematics: joint '" + joint.getName() + "' has the limits [" +
+              std::to_string(lower_(i)) + ", " + std::to_string(upper_(i)) +
+              "], expected lower < upper; hint: give its <limit> lower and upper attributes "
+              "(absent, they are 0), or make the joint fixed");
+        }
+      }
+      if (uj->limits->velocity < 0) {
+        throw std::invalid_argument("kinematics: joint '" + joint.getName() +
+                                    "' has <limit velocity=\"" +
+                                    std::to_string(uj->limits->velocity) +
+                                    "\">, expected >= 0 (rad/s or m/s; 0: no limit)");
       }
       if (uj->limits->velocity > 0) velocity_(i) = uj->limits->velocity;
     }

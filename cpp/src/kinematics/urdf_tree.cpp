@@ -2,6 +2,7 @@
 
 #include <console_bridge/console.h>
 
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -40,6 +41,12 @@ KDL::Frame to_kdl(const urdf::Pose& p) {
 KDL::Joint to_kdl(const urdf::Joint& joint) {
   const KDL::Frame F = to_kdl(joint.parent_to_joint_origin_transform);
   const KDL::Vector axis(joint.axis.x, joint.axis.y, joint.axis.z);
+  const bool moves = joint.type == urdf::Joint::REVOLUTE ||
+                     joint.type == urdf::Joint::CONTINUOUS || joint.type == urdf::Joint::PRISMATIC;
+  if (moves && !(axis.Norm() > 1e-12)) {  // KDL divides by the norm: a zero axis is NaN poses
+    throw std::invalid_argument("kinematics: joint '" + joint.name +
+                                "' has the axis (0, 0, 0), expected a non-zero <axis xyz=\"...\">");
+  }
   switch (joint.type) {
     case urdf::Joint::REVOLUTE:
     case urdf::Joint::CONTINUOUS:
@@ -125,6 +132,11 @@ UrdfModel load_urdf_string(const std::string& xml, const std::string& source) {
 }
 
 UrdfModel load_urdf_file(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw std::invalid_argument("kinematics: the URDF path '" + path +
+                                "' is a directory, expected a URDF file");
+  }
   std::ifstream in(path);
   if (!in) {
     throw std::invalid_argument("kinematics: URDF file not found or not readable: '" + path +

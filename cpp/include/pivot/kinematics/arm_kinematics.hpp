@@ -55,7 +55,9 @@ class ArmKinematics {
  public:
   /// Loads `urdf_path` and builds the chain base_link -> tip_link. Throws std::invalid_argument
   /// for a missing/unparsable file, an unknown link (naming it and listing some valid ones), a
-  /// chain with fewer than `min_joints` joints, or invalid settings.
+  /// chain with fewer than `min_joints` joints, a joint of the chain whose limits are empty
+  /// (lower >= upper: a <limit> without lower and upper reads as [0, 0]) or whose velocity limit
+  /// is negative, or invalid settings. Each message names the joint or link.
   ArmKinematics(const std::string& urdf_path, const std::string& base_link,
                 const std::string& tip_link, int min_joints = 1, IkSettings settings = {});
   /// Same from an already parsed model.

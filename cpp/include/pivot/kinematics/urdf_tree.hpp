@@ -18,8 +18,9 @@ struct UrdfModel {
 };
 
 /// Reads and parses a URDF file. Throws std::invalid_argument if the file does not exist or cannot
-/// be read, or if urdfdom rejects it (urdfdom's own message is quoted in ours), or if it holds a
-/// joint type KDL cannot represent here (floating, planar).
+/// be read, or if urdfdom rejects it (urdfdom's own message is quoted in ours: a revolute or
+/// prismatic joint without <limit>, a malformed number, an unknown parent link), or if it holds a
+/// joint type KDL cannot represent here (floating, planar) or a moving joint with a zero axis.
 UrdfModel load_urdf_file(const std::string& path);
 /// Same from an XML string; `source` names it in error messages.
 UrdfModel load_urdf_string(const std::string& xml, const std::string& source = "<string>");
