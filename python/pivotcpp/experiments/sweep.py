@@ -568,6 +568,52 @@ def _rates(lines: list[Mapping[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def ds_phase(t: float, config: Mapping[str, Any]) -> str:
+    """The edge of the DS walk's plan under way at time t (s from the start): "start" (REST ->
+    SS), "step k swing" (SS -> DS), "step k lift" (DS -> SS), "set down" (the last DS -> REST),
+    "after". Both policies walk DS until a detection, so this is where a disturbance met them."""
+    end = 0.0
+    for name, duration in _ds_edges(config):
+        end += duration
+        if t < end:
+            return name
+    return "after"
+
+
+def _ds_edges(config: Mapping[str, Any]) -> list[tuple[str, float]]:
+    rest, swing, lift = (float(config[k]) for k in ("graph.rest_s", "graph.ds_swing_s",
+                                                   "graph.ds_lift_s"))
+    steps = int(config["walk.steps"])
+    edges = [("start", rest)]
+    for k in range(1, steps + 1):
+        edges.append((f"step {k} swing", swing))
+        edges.append((f"step {k} lift", lift) if k < steps else ("set down", rest))
+    return edges
+
+
+def _magnitude(draw: Mapping[str, Any]) -> tuple[float, float]:
+    """(size, time) of a trial's disturbance: kg and s for a bottle, N and s for a push."""
+    if draw["kind"] == "bottle":
+        return draw["bottle_mass_kg"], draw["bottle_t_s"]
+    return draw["push_force_n"], draw["push_t_s"]
+
+
+def _failed(lines: list[Mapping[str, Any]], policy: str, config: Mapping[str, Any]
+            ) -> list[dict[str, Any]]:
+    out = []
+    for x in lines:
+        o = x[policy]
+        if o.get("success"):
+            continue
+        size, t = _magnitude(x["draw"])
+        detected = o.get("detected_t")
+        out.append({"trial": x["trial"], "kind": x["draw"]["kind"], "size": size, "t": t,
+                    "phase": ds_phase(t, config), "detected_t": detected,
+                    "detected_phase": None if detected is None else ds_phase(detected, config),
+                    "modes": o.get("modes"), "failure": o.get("failure") or o.get("error")})
+    return out
+
+
 def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: str,
               config: Config, digest: str, wall_s: float, ran: int, backend: str
               ) -> dict[str, Any]:
@@ -584,6 +630,21 @@ def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: 
                        for policy in POLICIES}
     doc["detected"] = {policy: sum(x[policy].get("detected_t") is not None for x in lines)
                        for policy in POLICIES}
+    phases: dict[str, list] = {}
+    for x in lines:
+        phases.setdefault(ds_phase(_magnitude(x["draw"])[1], config), []).append(x)
+    order = [name for name, _ in _ds_edges(config)] + ["after"]
+    doc["by_phase"] = {phase: _rates(phases[phase]) for phase in order if phase in phases}
+    # Where the switching controller's first detection fell: a re-plan during a swing re-aims the
+    # swing in progress, one during a lift takes effect at the next node (docs/graph.md).
+    seen: dict[str, list] = {}
+    for x in lines:
+        t = x["graph"].get("detected_t")
+        edge = "not detected" if t is None else ds_phase(t, config)
+        edge = edge.split(" ")[-1] if edge.startswith("step") else edge  # swing, lift
+        seen.setdefault(edge, []).append(x)
+    doc["by_detection_edge"] = {edge: _rates(group) for edge, group in sorted(seen.items())}
+    doc["failed"] = {policy: _failed(lines, policy, config) for policy in POLICIES}
     doc["ranges"] = {name: {"low": lo, "high": hi, "meaning": meaning}
                      for name, lo, hi, meaning in DRAW_VARIABLES}
     doc["drawn"] = {}
@@ -596,6 +657,7 @@ def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: 
     walls = np.asarray([x.get("wall_s", 0.0) for x in lines], float)
     doc["wall_s"] = wall_s
     doc["trials_run_now"] = ran
+    doc["span_s"] = _span_s(lines)
     doc["trial_wall_s"] = ({"p50": float(np.percentile(walls, 50)),
                             "p90": float(np.percentile(walls, 90)),
                             "max": float(walls.max()), "sum": float(walls.sum())}
@@ -603,6 +665,18 @@ def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: 
     doc["config_digest"] = digest
     doc["config"] = config.as_dict()
     return doc
+
+
+def _span_s(lines: list[Mapping[str, Any]]) -> float | None:
+    """Wall-clock seconds from the first trial's start to the last one's end, over every session
+    that wrote the lines (pauses between sessions included)."""
+    starts, ends = [], []
+    for x in lines:
+        with contextlib.suppress(KeyError, TypeError, ValueError):
+            end = datetime.datetime.fromisoformat(x["finished_at"]).timestamp()
+            starts.append(end - float(x["wall_s"]))
+            ends.append(end)
+    return max(ends) - min(starts) if ends else None
 
 
 def _percent(x: float | None) -> str:
@@ -632,13 +706,35 @@ def summary_markdown(doc: Mapping[str, Any]) -> str:
         reasons = doc["failures_by_reason"][policy]
         lines.append(f"- {names[policy]}: " + ("none" if not reasons else "; ".join(
             f"{count} × {reason}" for reason, count in reasons.items())))
+    lines += ["", "Success by the DS edge under way when the disturbance came (both policies "
+                  "walk DS until a detection):", "",
+              "| edge | trials | DS + QS (switching) | DS only |", "|---|---|---|---|"]
+    for phase, r in doc["by_phase"].items():
+        lines.append(f"| {phase} | {r['trials']} | {r['successes']['graph']} | "
+                     f"{r['successes']['ds']} |")
+    lines += ["", "Success by the DS edge under way at the switching controller's first "
+                  "detection:", "",
+              "| detected during | trials | DS + QS (switching) | DS only |", "|---|---|---|---|"]
+    for edge, r in doc["by_detection_edge"].items():
+        lines.append(f"| {edge} | {r['trials']} | {r['successes']['graph']} | "
+                     f"{r['successes']['ds']} |")
+    lines += ["", "Failures of the switching controller:", "",
+              "| trial | disturbance | at (s) | edge | detected (s) | modes | failure |",
+              "|---|---|---|---|---|---|---|"]
+    for f in doc["failed"]["graph"]:
+        unit = "kg bottle" if f["kind"] == "bottle" else "N push"
+        det = "—" if f["detected_t"] is None else f"{f['detected_t']:.2f} ({f['detected_phase']})"
+        lines.append(f"| {f['trial']} | {f['size']:.2f} {unit} | {f['t']:.2f} | {f['phase']} "
+                     f"| {det} | {f['modes'] or '—'} | {f['failure']} |")
     lines += ["", "Drawn (uniform): " + "; ".join(
         f"{name} {r['low']:g}–{r['high']:g}" for name, r in doc["ranges"].items()),
         f"Sensor noise: {doc['noise']}."]
     tw = doc["trial_wall_s"]
+    span = "" if doc["span_s"] is None else (f"; {doc['span_s']:.0f} s from the first trial's "
+                                             f"start to the last one's end")
     lines += ["", f"Wall time: {doc['wall_s']:.0f} s for the {doc['trials_run_now']} trial(s) "
-                  f"run now" + ("" if tw is None else
-                                f"; per trial p50 {tw['p50']:.1f} s, max {tw['max']:.1f} s")]
+                  f"run now{span}" + ("" if tw is None else
+                                      f"; per trial p50 {tw['p50']:.1f} s, max {tw['max']:.1f} s")]
     if doc.get("plots"):
         lines += ["", "Plots: " + ", ".join(doc["plots"])]
     return "\n".join(lines)
