@@ -86,6 +86,10 @@ ImageView image_view(const py::handle& obj, const std::string& name) {
 }
 
 std::vector<ImageView> image_views(const py::sequence& images) {
+  if (py::isinstance<py::array>(images)) {  // one image is a sequence of rows: say so
+    throw py::type_error("images: expected a list of images, one per camera, got one numpy "
+                         "array; pass [image] for a single camera");
+  }
   std::vector<ImageView> views;
   views.reserve(images.size());
   for (std::size_t i = 0; i < images.size(); ++i) {
@@ -96,6 +100,7 @@ std::vector<ImageView> image_views(const py::sequence& images) {
 
 // K (3, 3) or (fx, fy, cx, cy).
 CameraIntrinsics intrinsics_of(const DoubleArray& a, const char* name) {
+  a.require_numbers(name);
   CameraIntrinsics K;
   if (a.ndim() == 1 && a.shape(0) == 4) {
     K = {a.data()[0], a.data()[1], a.data()[2], a.data()[3]};
@@ -354,15 +359,22 @@ void bind_vision(py::module_& m) {
 
   py::class_<CameraModel>(m, "CameraModel",
                           "Intrinsics and the world -> OpenCV camera transform (4, 4)")
-      .def(py::init([](const DoubleArray& K, const DoubleArray& T) {
+      .def(py::init([](const DoubleArray& K, const DoubleArray& T, int width, int height) {
              CameraModel c;
              c.intrinsics = intrinsics_of(K, "K");
              c.T_camera_world = isometry_of(T, "T_camera_world");
+             c.width = width;
+             c.height = height;
              c.validate();
              return c;
            }),
-           py::arg("K"), py::arg("T_camera_world"))
+           py::arg("K"), py::arg("T_camera_world"), py::kw_only(), py::arg("width") = 0,
+           py::arg("height") = 0,
+           "width, height: the image size K is for (images of another size are refused); "
+           "0, 0: not checked")
       .def_property_readonly("K", [](const CameraModel& c) { return c.intrinsics.matrix(); })
+      .def_readonly("width", &CameraModel::width)
+      .def_readonly("height", &CameraModel::height)
       .def_property_readonly(
           "T_camera_world",
           [](const CameraModel& c) { return Eigen::Matrix4d(c.T_camera_world.matrix()); });

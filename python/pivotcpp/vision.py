@@ -48,10 +48,39 @@ __all__ = ["BoxEstimatorSettings", "BoxPoseEstimate", "BoxPoseEstimator", "BoxTa
 _live: weakref.WeakSet = weakref.WeakSet()
 
 
+def _integer(name: str, value, what: str = "an integer") -> int:
+    """``value`` as an int (an int or numpy integer, not a bool); TypeError naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected {what}, got {value!r} ({type(value).__name__})")
+    return int(value)
+
+
+def _real(name: str, value, what: str = "a number") -> float:
+    """``value`` as a float (an int or float, not a bool or a string); TypeError naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
+                                                                     np.floating)):
+        raise TypeError(f"{name}: expected {what}, got {value!r} ({type(value).__name__})")
+    return float(value)
+
+
+def _image_size(name: str, value) -> int:
+    """An image dimension: an integer in 1..16384 (TypeError / ValueError naming it)."""
+    value = _integer(name, value, "an integer number of pixels")
+    if not 1 <= value <= 16384:
+        raise ValueError(f"{name}: expected 1..16384 pixels, got {value}")
+    return value
+
+
 def camera_model(camera, width: int, height: int) -> CameraModel:
-    """A ``CameraModel`` from a ``pivotcpp.sim.Camera`` for its ``width`` × ``height`` images."""
+    """A ``CameraModel`` from a ``pivotcpp.sim.Camera`` for its ``width`` × ``height`` images
+    (the estimators then refuse images of another size: their poses would be wrong)."""
+    for attr in ("intrinsics", "world_to_opencv"):
+        if not callable(getattr(camera, attr, None)):
+            raise TypeError(f"camera: expected a pivotcpp.sim.Camera (with intrinsics() and "
+                            f"world_to_opencv()), got {type(camera).__name__}")
+    width, height = _image_size("width", width), _image_size("height", height)
     return CameraModel(np.asarray(camera.intrinsics(width, height), float),
-                       np.asarray(camera.world_to_opencv(), float))
+                       np.asarray(camera.world_to_opencv(), float), width=width, height=height)
 
 
 def plant_cameras(plant, width: int = 640, height: int = 480) -> dict:
@@ -67,18 +96,31 @@ def layout_from_face_tags(tags) -> BoxTagLayout:
 def estimator_settings(decimate: float | None = None, nthreads: int | None = None,
                        **fusion) -> BoxEstimatorSettings:
     """``BoxEstimatorSettings`` with the given detector settings and fusion fields
-    (``max_orientation_deviation_rad=...``, ``refine=...``); validated (ValueError)."""
+    (``max_orientation_deviation_rad=...``, ``refine=...``); validated (ValueError; a value of
+    the wrong type is a TypeError naming the field)."""
     s = BoxEstimatorSettings()
     d = s.detector
     if decimate is not None:
-        d.decimate = float(decimate)
+        d.decimate = _real("decimate", decimate)
     if nthreads is not None:
-        d.nthreads = int(nthreads)
+        d.nthreads = _integer("nthreads", nthreads)
     s.detector = d
     f = s.fusion
     for key, value in fusion.items():
-        if not hasattr(f, key):
-            raise ValueError(f"unknown fusion setting {key!r}")
+        if key.startswith("_") or not hasattr(f, key) or callable(getattr(f, key)):
+            fields = sorted(k for k in dir(f) if not k.startswith("_")
+                            and not callable(getattr(f, k)))
+            raise ValueError(f"unknown fusion setting {key!r} (FusionSettings has: "
+                             f"{', '.join(fields)})")
+        current = getattr(f, key)
+        if isinstance(current, bool):
+            if not isinstance(value, (bool, np.bool_)):
+                raise TypeError(f"{key}: expected True or False, got {value!r}")
+            value = bool(value)
+        elif isinstance(current, int):
+            value = _integer(key, value)
+        else:
+            value = _real(key, value)
         setattr(f, key, value)
     s.fusion = f
     s.validate()
@@ -97,11 +139,13 @@ class VisionThread:
                  width: int = 640, height: int = 480, max_channels: int = 3,
                  settings: BoxEstimatorSettings | None = None, max_consecutive_overruns: int = 0):
         loop = VisionLoopSettings()
-        loop.period_s = float(period_s)
-        loop.max_age_s = float(max_age_s)
-        loop.width, loop.height = int(width), int(height)
-        loop.max_channels = int(max_channels)
-        loop.max_consecutive_overruns = int(max_consecutive_overruns)
+        loop.period_s = _real("period_s", period_s, "a period in seconds")
+        loop.max_age_s = _real("max_age_s", max_age_s, "an age in seconds")
+        loop.width = _image_size("width", width)
+        loop.height = _image_size("height", height)
+        loop.max_channels = _integer("max_channels", max_channels, "1, 3 or 4")
+        loop.max_consecutive_overruns = _integer("max_consecutive_overruns",
+                                                 max_consecutive_overruns)
         loop.validate()
         self._loop = VisionLoop(layout, list(cameras), settings, loop)
 
@@ -131,7 +175,10 @@ class VisionThread:
 
     def write_frames(self, images, timestamp_s: float) -> None:
         """One uint8 image per camera, copied into the newest frame set."""
-        self._loop.write_frames(list(images), float(timestamp_s))
+        if isinstance(images, np.ndarray):
+            raise TypeError("images: expected a list of images, one per camera, got one numpy "
+                            "array; pass [image] for a single camera")
+        self._loop.write_frames(list(images), _real("timestamp_s", timestamp_s))
 
     def read(self, now_s: float) -> VisionReading:
         """The newest estimate (``.estimate``), ``.fresh``, ``.stale`` and ``.age_s``."""

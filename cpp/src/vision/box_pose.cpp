@@ -105,6 +105,18 @@ void CameraModel::validate() const {
           "camera: T_camera_world's rotation is not a rotation (expected R^T R = I, det R = 1)");
   require((T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() < 1e-9,
           "camera: T_camera_world's last row must be [0, 0, 0, 1]");
+  const bool unset = width == 0 && height == 0;
+  require(unset || (width > 0 && height > 0 && width <= 16384 && height <= 16384),
+          "camera: width x height = " + std::to_string(width) + " x " + std::to_string(height) +
+              " pixels, expected both in 1..16384 (the size the intrinsics are for), or both 0");
+}
+
+void CameraModel::check_image(const ImageView& image, const std::string& name) const {
+  if (width == 0 && height == 0) return;
+  require(image.width == width && image.height == height,
+          name + ": expected width x height = " + std::to_string(width) + " x " +
+              std::to_string(height) + " pixels (the size its camera's intrinsics are for), got " +
+              std::to_string(image.width) + " x " + std::to_string(image.height));
 }
 
 void FusionSettings::validate() const {
@@ -312,8 +324,13 @@ void BoxPoseEstimator::estimate(const ImageView* images, std::size_t count, doub
                                         std::to_string(cameras_.size()) + "), got " +
                                         std::to_string(count));
   for (std::size_t c = 0; c < count; ++c) {
-    images[c].validate(("images[" + std::to_string(c) + "]").c_str());
+    const std::string name = "images[" + std::to_string(c) + "]";
+    images[c].validate(name.c_str());
+    cameras_[c].check_image(images[c], name);
   }
+  require(std::isfinite(timestamp_s),
+          "timestamp_s: expected the frame set's time (finite, s), got " +
+              std::to_string(timestamp_s));
   const auto t0 = std::chrono::steady_clock::now();
   out = BoxPoseEstimate{};
   out.timestamp_s = timestamp_s;

@@ -72,9 +72,26 @@ VisionLoop::VisionLoop(BoxTagLayout layout, std::vector<CameraModel> cameras,
       frames_in_(empty_frame_set(loop, cameras_count_)),
       detect_ring_ns_(std::make_unique<std::atomic<std::int64_t>[]>(loop.stats_window)),
       total_ring_ns_(std::make_unique<std::atomic<std::int64_t>[]>(loop.stats_window)),
-      loop_(loop_settings(loop), [this] { tick(); }) {}
+      loop_(loop_settings(loop), [this] { tick(); }) {
+  const std::vector<CameraModel>& cameras_in = estimator_.cameras();
+  for (std::size_t c = 0; c < cameras_in.size(); ++c) {
+    const CameraModel& cam = cameras_in[c];
+    if (cam.width == 0 && cam.height == 0) continue;
+    if (cam.width != settings_.width || cam.height != settings_.height) {
+      throw std::invalid_argument(
+          "cameras[" + std::to_string(c) + "]: its intrinsics are for width x height = " +
+          std::to_string(cam.width) + " x " + std::to_string(cam.height) +
+          " pixels, but the loop's frames are " + std::to_string(settings_.width) + " x " +
+          std::to_string(settings_.height) + " (VisionLoopSettings width, height)");
+    }
+  }
+}
 
 void VisionLoop::write_frames(const ImageView* images, std::size_t count, double timestamp_s) {
+  if (!std::isfinite(timestamp_s)) {
+    throw std::invalid_argument("timestamp_s: expected the frames' time (finite, s), got " +
+                                std::to_string(timestamp_s));
+  }
   if (count != cameras_count_) {
     throw std::invalid_argument("images: expected one image per camera (" +
                                 std::to_string(cameras_count_) + "), got " +
@@ -84,8 +101,9 @@ void VisionLoop::write_frames(const ImageView* images, std::size_t count, double
     const std::string name = "images[" + std::to_string(c) + "]";
     images[c].validate(name.c_str());
     if (images[c].width != settings_.width || images[c].height != settings_.height) {
-      throw std::invalid_argument(name + ": expected " + std::to_string(settings_.height) +
-                                  " x " + std::to_string(settings_.width) + " pixels, got " +
+      throw std::invalid_argument(name + ": expected height x width = " +
+                                  std::to_string(settings_.height) + " x " +
+                                  std::to_string(settings_.width) + " pixels, got " +
                                   std::to_string(images[c].height) + " x " +
                                   std::to_string(images[c].width));
     }

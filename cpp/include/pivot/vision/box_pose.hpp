@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <string>
 #include <vector>
 
 #include "pivot/vision/tag_detector.hpp"
@@ -65,9 +66,16 @@ class BoxTagLayout {
 struct CameraModel {
   CameraIntrinsics intrinsics;
   Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
+  /// The image size the intrinsics are for, pixels; images of another size are refused (their
+  /// poses would be silently wrong). Both 0: any size (not checked).
+  int width = 0;
+  int height = 0;
 
-  /// Throws std::invalid_argument (bad intrinsics, non-rigid T_camera_world).
+  /// Throws std::invalid_argument (bad intrinsics, non-rigid T_camera_world, a size that is
+  /// not both 0 or both in 1..16384).
   void validate() const;
+  /// Throws std::invalid_argument naming `name` if `image` is not width × height (when set).
+  void check_image(const ImageView& image, const std::string& name) const;
 };
 
 /// How per-tag poses are fused; validate() throws std::invalid_argument naming the field.
@@ -154,7 +162,8 @@ class BoxPoseEstimator {
                    const BoxEstimatorSettings& settings = {});
 
   /// One image per camera (same order as the cameras). Throws std::invalid_argument for a wrong
-  /// number of images or an invalid view; otherwise the outcome is in out.valid.
+  /// number of images, an invalid view, an image whose size is not its camera's width × height or
+  /// a time stamp that is not finite; otherwise the outcome is in out.valid.
   void estimate(const ImageView* images, std::size_t count, double timestamp_s,
                 BoxPoseEstimate& out);
   BoxPoseEstimate estimate(const std::vector<ImageView>& images, double timestamp_s);

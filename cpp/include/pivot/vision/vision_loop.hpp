@@ -70,7 +70,8 @@ struct VisionReading {
 class VisionLoop {
  public:
   /// Allocates the frame buffers and the estimator; the thread starts with start(). Throws
-  /// std::invalid_argument for invalid settings, cameras or layout.
+  /// std::invalid_argument for invalid settings, cameras or layout, or a camera whose image size
+  /// (CameraModel width, height, when set) is not the loop's.
   VisionLoop(BoxTagLayout layout, std::vector<CameraModel> cameras,
              const BoxEstimatorSettings& estimator, const VisionLoopSettings& loop);
   ~VisionLoop() = default;
@@ -86,7 +87,8 @@ class VisionLoop {
 
   /// Writer side (one thread): copies one image per camera (each width × height, at most
   /// max_channels channels) into the newest frame set, time stamp `timestamp_s`. Throws
-  /// std::invalid_argument for a wrong count, size or channel count (nothing is published then).
+  /// std::invalid_argument for a wrong count, size or channel count, or a time stamp that is not
+  /// finite (nothing is published then).
   void write_frames(const ImageView* images, std::size_t count, double timestamp_s);
   void write_frames(const std::vector<ImageView>& images, double timestamp_s) {
     write_frames(images.data(), images.size(), timestamp_s);
