@@ -31,7 +31,7 @@ inline double number(const py::dict& d, const char* key, const char* what) {
   if (py::isinstance<py::bool_>(value) || py::isinstance<py::str>(value) ||
       !caster.load(value, true)) {
     throw py::type_error(std::string("sensors: '") + key + "' expected a number (" + what +
-                         "), got a " + python_type(value));
+                         "), got " + a_python_type(value));
   }
   return py::detail::cast_op<double>(caster);
 }
@@ -48,14 +48,14 @@ inline bool flag(const py::dict& d, const char* key) {
     if (i == 0 || i == 1) return i == 1;
   }
   throw py::type_error(std::string("sensors: '") + key + "' expected True or False, got " +
-                       std::string(py::repr(value)) + " (a " + python_type(value) + ")");
+                       std::string(py::repr(value)) + " (" + a_python_type(value) + ")");
 }
 
 /// The sensors argument: a dict (TypeError naming it otherwise).
 inline py::dict sensors_dict(const py::handle& sensors) {
   if (!py::isinstance<py::dict>(sensors)) {
     throw py::type_error("sensors: expected a dict of the plant's sensor samples (t, box_*, "
-                         "hand1_*, hand2_*), got a " + python_type(sensors));
+                         "hand1_*, hand2_*), got " + a_python_type(sensors));
   }
   return py::reinterpret_borrow<py::dict>(sensors);
 }
@@ -87,7 +87,7 @@ inline runtime::Sensors to_sensors(const py::dict& d, bool box_optional = false)
     py::detail::make_caster<std::uint64_t> caster;
     if (py::isinstance<py::bool_>(seq) || !caster.load(seq, false)) {
       throw py::type_error("sensors: 'sequence' expected an integer >= 0, got " +
-                           std::string(py::repr(seq)) + " (a " + python_type(seq) + ")");
+                           std::string(py::repr(seq)) + " (" + a_python_type(seq) + ")");
     }
     s.sequence = py::detail::cast_op<std::uint64_t>(caster);
   }

@@ -21,6 +21,13 @@ namespace pivot::bindings {
 
 namespace py = pybind11;
 
+/// "a str", "an int": the object's Python type with its article, for messages.
+inline std::string a_python_type(const py::handle& obj) {
+  const std::string name = py::str(py::type::of(obj).attr("__name__"));
+  const bool vowel = !name.empty() && std::string("aeiouAEIOU").find(name[0]) != std::string::npos;
+  return (vowel ? "an " : "a ") + name;
+}
+
 /// An array argument: the float64 array, or why the object is not an array of real numbers.
 /// Its caster accepts any object, so that the error can name the argument (pybind11's own
 /// array_t caster rejects a bad object with an "incompatible function arguments" list that does
@@ -41,14 +48,15 @@ class DoubleArray {
     const bool is_array = py::isinstance<py::array>(obj);
     const py::array raw = py::array::ensure(obj);  // numpy's own dtype for a list
     if (!raw) {
-      out.problem_ = "got " + type_name(obj) + ", which numpy cannot read as an array of numbers";
+      out.problem_ =
+          "got " + a_python_type(obj) + ", which numpy cannot read as an array of numbers";
       return out;
     }
     const char kind = raw.dtype().kind();
     if (kind != 'f' && kind != 'i' && kind != 'u') {
       const std::string dtype = py::str(raw.dtype());
       out.problem_ = is_array ? "got an array of dtype " + dtype
-                              : "got " + type_name(obj) + " (read as dtype " + dtype + ")";
+                              : "got " + a_python_type(obj) + " (read as dtype " + dtype + ")";
       return out;
     }
     out.array_ = Array::ensure(raw);
@@ -76,9 +84,6 @@ class DoubleArray {
   const Array& array() const { return checked(); }
 
  private:
-  static std::string type_name(const py::handle& obj) {
-    return "a " + std::string(py::str(py::type::of(obj).attr("__name__")));
-  }
   const Array& checked() const {
     require_numbers("argument");
     return array_;
