@@ -12,6 +12,27 @@ TABLE_HEIGHT_M = 0.8  # api-contract.md: the table top is the plane z = 0.8 m
 CAMERA_SIDES = ("front", "back", "left", "right")  # the box's +x, -x, +y, -y at its start
 
 
+class PlantConfigError(ValueError):
+    """A plant configuration the plant cannot build: one line naming the key and what is
+    allowed (the command line reports it like a ConfigError, exit status 2)."""
+
+
+def _show(value) -> str:
+    """A value for a message: numpy scalars and arrays as plain numbers and lists."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    if isinstance(value, (np.floating, np.integer)):
+        value = value.item()
+    return repr(value)
+
+
+def _is_number(value) -> bool:
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, (bool, np.bool_)))
+
+
 def config_key(f) -> str:
     """The dotted configuration key of a PlantConfig field (a ``dataclasses.Field``): the name
     with its first underscore made a dot (``disturbance_bottle_mass`` ↔
@@ -101,7 +122,15 @@ class PlantConfig:
     @classmethod
     def from_mapping(cls, config: Mapping | None = None, **overrides) -> PlantConfig:
         """Read the plant's keys (``box.size``, ``friction.table``, ``hands.ball_radius``,
-        ``sim.dt``, ...) from ``config``; ``overrides`` use the field names (``box_size=...``)."""
+        ``sim.dt``, ...) from ``config``; ``overrides`` use the field names (``box_size=...``).
+        Raises TypeError if ``config`` is not a Mapping, PlantConfigError for a bad value."""
+        if config is not None and not isinstance(config, Mapping):
+            raise TypeError(f"config: expected a Mapping (a pivotcpp.config.Config or a nested "
+                            f"dict) or None, got {type(config).__name__}")
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise TypeError(f"PlantConfig has no field {unknown[0]!r}")
         values = {}
         for f in fields(cls):
             value = _lookup(config or {}, config_key(f))
@@ -115,29 +144,7 @@ class PlantConfig:
 
     def __post_init__(self):
         for f in fields(self):
-            value = getattr(self, f.name)
-            key = config_key(f)
-            if isinstance(f.default, str):
-                if not isinstance(value, str):
-                    raise ValueError(f"{key}: expected a string, got {value!r}")
-            elif isinstance(f.default, bool):
-                if not isinstance(value, (bool, np.bool_)):
-                    raise ValueError(f"{key}: expected true or false, got {value!r}")
-                object.__setattr__(self, f.name, bool(value))
-            elif isinstance(f.default, tuple):
-                arr = np.asarray(value, float).reshape(-1)
-                if arr.shape != (len(f.default),) or not np.all(np.isfinite(arr)):
-                    raise ValueError(f"{key}: expected {len(f.default)} finite numbers, "
-                                     f"got {value!r}")
-                object.__setattr__(self, f.name, tuple(float(v) for v in arr))
-            else:
-                try:
-                    number = float(value)
-                except (TypeError, ValueError):
-                    raise ValueError(f"{key}: expected a number, got {value!r}") from None
-                if not math.isfinite(number):
-                    raise ValueError(f"{key}: expected a finite number, got {value!r}")
-                object.__setattr__(self, f.name, type(f.default)(number))
+            object.__setattr__(self, f.name, _checked_field(f, getattr(self, f.name)))
         keys = {f.name: config_key(f) for f in fields(self)}
         positive = ("box_mass", "table_height", "hands_ball_radius", "hands_ball_mass",
                     "hands_ball_inertia", "sim_dt", "sim_control_period_s",
@@ -145,10 +152,11 @@ class PlantConfig:
                     "disturbance_bottle_radius", "disturbance_bottle_height",
                     "disturbance_bottle_friction", "disturbance_push_duration",
                     "camera_rate_hz", "camera_width", "camera_height", "camera_fov_deg",
-                    "camera_distance")
+                    "camera_distance", "sda5f_contact_stiffness", "sda5f_contact_damping",
+                    "sda5f_effort_scale")
         for name in positive:
             if getattr(self, name) <= 0:
-                raise ValueError(f"{keys[name]}: must be > 0, got {getattr(self, name)}")
+                raise PlantConfigError(f"{keys[name]}: must be > 0, got {getattr(self, name)}")
         non_negative = ("friction_table", "friction_hand", "hands_kp_tangential",
                         "hands_kd_tangential", "hands_kd_normal", "hands_kp_normal",
                         "hands_kp_orientation", "hands_kd_orientation", "sim_gravity",
@@ -157,29 +165,66 @@ class PlantConfig:
                         "disturbance_push_t")
         for name in non_negative:
             if getattr(self, name) < 0:
-                raise ValueError(f"{keys[name]}: must be >= 0, got {getattr(self, name)}")
+                raise PlantConfigError(f"{keys[name]}: must be >= 0, got {getattr(self, name)}")
         if not np.linalg.norm(self.disturbance_push_direction) > 1e-9:
-            raise ValueError(f"disturbance.push_direction: must be non-zero (it is normalised), "
-                             f"got {list(self.disturbance_push_direction)}")
+            raise PlantConfigError(f"disturbance.push_direction: must be non-zero (it is "
+                                   f"normalised), got {_show(self.disturbance_push_direction)}")
         if self.camera_side not in CAMERA_SIDES:
-            raise ValueError(f"camera.side: must be one of {', '.join(CAMERA_SIDES)}, got "
-                             f"{self.camera_side!r}")
+            raise PlantConfigError(f"camera.side: must be one of {', '.join(CAMERA_SIDES)}, got "
+                                   f"{self.camera_side!r}")
         if not 0 < self.camera_fov_deg < 180:
-            raise ValueError(f"camera.fov_deg: must be in (0, 180), got {self.camera_fov_deg}")
-        half_top = np.asarray(self.box_size[:2]) / 2
-        if np.any(np.abs(self.disturbance_bottle_position) > half_top):
-            raise ValueError(f"disturbance.bottle_position {list(self.disturbance_bottle_position)}"
-                             f" must be on the box's top (|x|, |y| <= {list(half_top)})")
+            raise PlantConfigError(f"camera.fov_deg: must be in (0, 180), got "
+                                   f"{self.camera_fov_deg}")
+        half_top = [s / 2 for s in self.box_size[:2]]
+        if any(abs(x) > h for x, h in zip(self.disturbance_bottle_position, half_top)):
+            raise PlantConfigError(f"disturbance.bottle_position = "
+                                   f"{_show(self.disturbance_bottle_position)} must be on the "
+                                   f"box's top (|x|, |y| <= box.size[:2]/2 = {_show(half_top)})")
         if min(self.box_size) <= 0 or min(self.table_size) <= 0:
-            raise ValueError(f"box.size and table.size must be positive, got {self.box_size}, "
-                             f"{self.table_size}")
+            raise PlantConfigError(f"box.size and table.size must be positive, got "
+                                   f"{_show(self.box_size)}, {_show(self.table_size)}")
         ratio = self.sim_control_period_s / self.sim_dt
-        if abs(ratio - round(ratio)) > 1e-6:
-            raise ValueError(f"sim.control_period_s ({self.sim_control_period_s}) must be a whole "
-                             f"number of sim.dt ({self.sim_dt}); hint: 0.01 with dt 0.001")
+        if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-6:
+            raise PlantConfigError(f"sim.control_period_s ({self.sim_control_period_s}) must be a "
+                                   f"whole number of sim.dt ({self.sim_dt}); hint: 0.01 with dt "
+                                   f"0.001")
         if not 0 <= self.hands_contact_ahead < self.box_size[0] / 2:
-            raise ValueError(f"hands.contact_ahead must be in [0, box.size x / 2 = "
-                             f"{self.box_size[0] / 2}), got {self.hands_contact_ahead}")
+            raise PlantConfigError(f"hands.contact_ahead must be in [0, box.size x / 2 = "
+                                   f"{self.box_size[0] / 2}), got {self.hands_contact_ahead}")
+
+
+def _checked_field(f, value):
+    """One field's value in its stored form, or PlantConfigError naming its key: the kind of
+    the default decides (str, bool, int, float, a tuple of that many finite numbers)."""
+    key = config_key(f)
+    if isinstance(f.default, str):
+        if not isinstance(value, str):
+            raise PlantConfigError(f"{key}: expected a string, got {_show(value)}")
+        return value
+    if isinstance(f.default, bool):
+        if not isinstance(value, (bool, np.bool_)):
+            raise PlantConfigError(f"{key}: expected true or false, got {_show(value)}")
+        return bool(value)
+    if isinstance(f.default, tuple):
+        n = len(f.default)
+        items = list(value) if isinstance(value, (tuple, list, np.ndarray)) else None
+        if (items is None or len(items) != n or not all(_is_number(x) for x in items)
+                or not all(math.isfinite(x) for x in items)):
+            raise PlantConfigError(f"{key}: expected {n} finite numbers, got {_show(value)}")
+        return tuple(float(x) for x in items)
+    if not _is_number(value):
+        raise PlantConfigError(f"{key}: expected a number, got {_show(value)}")
+    try:
+        finite = math.isfinite(value)
+    except OverflowError:  # an int beyond the float range
+        finite = False
+    if not finite:
+        raise PlantConfigError(f"{key}: expected a finite number, got {_show(value)}")
+    if isinstance(f.default, int):
+        if value != int(value):
+            raise PlantConfigError(f"{key}: expected an integer, got {_show(value)}")
+        return int(value)
+    return float(value)
 
 
 def _lookup(config: Mapping, key: str):

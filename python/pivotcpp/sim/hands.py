@@ -53,19 +53,43 @@ _BOTTLE_ON_BOX_M = 5e-3  # the bottle's base this close to the top (or below its
 _BOTTLE_ON_BOX_DEG = 20.0  # ... and its axis within this of the box's z
 
 
+class CommandTypeError(TypeError, ValueError):
+    """A command value that is not numbers (a string, None, bool or complex array). A TypeError,
+    as everywhere in pivotcpp (docs/api-contract.md, "Bad input"), and a ValueError, as the
+    plants' command errors were before."""
+
+
 def command_array(command: Mapping, key: str, size: int, missing_hint: str = "") -> np.ndarray:
-    """``command[key]`` as ``size`` finite floats; ValueError naming the key otherwise."""
+    """``command[key]`` as ``size`` finite floats (integers and float32 converted); ValueError
+    naming the key for a missing key, a wrong shape or NaN/Inf, CommandTypeError (a TypeError)
+    for values that are not real numbers."""
     if key not in command:
         raise ValueError(f"command is missing {key!r} ({size} numbers{missing_hint})")
+    value = command[key]
     try:
-        arr = np.array(command[key], dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{key}: expected {size} numbers, got {command[key]!r}") from None
+        raw = np.asarray(value)
+    except (TypeError, ValueError):  # ragged lists
+        raw = None
+    if value is None or raw is None or raw.dtype.kind not in "iuf":
+        what = (f"an array of dtype {raw.dtype}" if isinstance(value, np.ndarray)
+                else f"{value!r} ({type(value).__name__})")
+        raise CommandTypeError(f"{key}: expected {size} real numbers (float64; integers and "
+                               f"float32 are converted), got {what}")
+    arr = raw.astype(float)
     if arr.shape != (size,):
         raise ValueError(f"{key}: expected shape ({size},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{key}: non-finite value {arr.tolist()}")
     return arr
+
+
+def _pixels(name: str, value) -> int:
+    """An image dimension given to render(): an integer in 1..4096 (camera.width's range)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer number of pixels, got {value!r}")
+    if not 1 <= value <= 4096:
+        raise ValueError(f"{name}: expected 1..4096 pixels, got {value}")
+    return int(value)
 
 
 def box_vertices_body(size) -> np.ndarray:
@@ -270,7 +294,8 @@ class HandsPlant:
     def _parse_command(self, command: Mapping) -> dict:
         """Validated per-hand arrays; ValueError naming the key on anything wrong."""
         if not isinstance(command, Mapping):
-            raise ValueError(f"command must be a mapping of hand arrays, got {type(command)}")
+            raise CommandTypeError(f"command: expected a mapping of hand arrays (the "
+                                   f"controller's command dict), got {type(command).__name__}")
         parsed = {}
         for i in HANDS:
             hand = {}
@@ -570,8 +595,8 @@ class HandsPlant:
 
     def _camera_image(self, width, height, camera):
         self._require_built()
-        width = self.config.camera_width if width is None else int(width)
-        height = self.config.camera_height if height is None else int(height)
+        width = self.config.camera_width if width is None else _pixels("width", width)
+        height = self.config.camera_height if height is None else _pixels("height", height)
         camera = self._camera(camera)
         _, _, rgba, _, seg = p.getCameraImage(
             width, height, camera.view_matrix(), camera.projection_matrix(width, height),

@@ -33,7 +33,7 @@ import numpy as np
 import pybullet as p
 
 from .. import _core
-from .config import PlantConfig
+from .config import PlantConfig, PlantConfigError, _show
 from .hands import _INWARD_NORMAL_BODY, _START_GAP_M, HANDS, HandsPlant, command_array
 from .rotation import quat_from_matrix, quat_to_matrix
 
@@ -86,7 +86,7 @@ class Sda5fPlant(HandsPlant):
         self.urdf_path = Path(urdf_path) if urdf_path is not None else (
             Path(self.config.sda5f_urdf) if self.config.sda5f_urdf else default_urdf_path())
         if not self.urdf_path.is_file():
-            raise ValueError(f"sda5f.urdf: no such file {str(self.urdf_path)!r}")
+            raise PlantConfigError(f"sda5f.urdf: no such file {str(self.urdf_path)!r}")
         self.robot_id = -1
         self.arm_of_hand: dict[int, str] = {}
         self._joints: dict[int, list[int]] = {}
@@ -94,6 +94,18 @@ class Sda5fPlant(HandsPlant):
         self._ball_link: dict[int, int] = {}
         self._below_sensor_kg: dict[int, float] = {}
         self._kin: dict[str, object] = {}
+        self._check_urdf()
+
+    def _check_urdf(self):
+        """The URDF must parse and hold the chains and links the plant drives (base_link ->
+        torso_link_b1 -> arm_*_ball, the wrist sensors): PlantConfigError naming sda5f.urdf and
+        the kinematics' reason (a joint without limits, an unknown link, ...) otherwise, before
+        PyBullet meets it (its own error is only 'Cannot load URDF file')."""
+        try:
+            for name in ("torso", *_ARM_NAMES):
+                self._kinematics(name)
+        except ValueError as exc:
+            raise PlantConfigError(f"sda5f.urdf {str(self.urdf_path)!r}: {exc}") from None
 
     # ------------------------------------------------------------------ placement
     def base_pose(self):
@@ -158,9 +170,9 @@ class Sda5fPlant(HandsPlant):
         half = np.asarray(cfg.table_size) / 2
         gap = np.abs(pos[:2] - np.asarray(cfg.table_center)) - half - pedestal_half
         if pos[2] < cfg.table_height and np.all(gap < 0):
-            raise ValueError(
-                f"sda5f.base_position {list(pos)} puts the robot's pedestal inside the table "
-                f"(table.center {list(cfg.table_center)}, table.size {list(cfg.table_size)}); "
+            raise PlantConfigError(
+                f"sda5f.base_position {_show(pos)} puts the robot's pedestal inside the table "
+                f"(table.center {_show(cfg.table_center)}, table.size {_show(cfg.table_size)}); "
                 f"lay configs/sda5f.toml over the scenario (the CLI's --plant sda5f does) or "
                 f"move the table or the robot")
 
@@ -180,6 +192,14 @@ class Sda5fPlant(HandsPlant):
             # No joint friction/damping: the motors do the work.
             p.changeDynamics(self.robot_id, j, linearDamping=0.0, angularDamping=0.0,
                              physicsClientId=c)
+        required = [_TORSO_JOINT] + [f"{arm}_{part}" for arm in _ARM_NAMES
+                                     for part in ("link_1_s", "joint_ft_sensor", "link_ft_sensor",
+                                                  "ball")]
+        missing = [name for name in required if name not in names]
+        if missing:
+            raise PlantConfigError(f"sda5f.urdf {str(self.urdf_path)!r}: has no joint or link "
+                                   f"{', '.join(repr(n) for n in missing)} (the sda5f plant "
+                                   f"drives the SDA5F of urdf/sda5f.urdf)")
         self._torso = names[_TORSO_JOINT]
 
         # Which arm serves which face: the one whose shoulder is on that side of the box.
@@ -208,7 +228,7 @@ class Sda5fPlant(HandsPlant):
             q, result = kin.ik_result(arm_R.T @ (target - arm_pos),
                                       quat_from_matrix(arm_R.T @ R_target), kin.posture)
             if not result.ok:
-                raise ValueError(
+                raise PlantConfigError(
                     f"sda5f: the {arm} cannot reach the box's grasp at the start (IK error "
                     f"{1000 * result.position_error_m:.1f} mm); move the robot "
                     f"(sda5f.base_position) or the box (box.initial_position)")
