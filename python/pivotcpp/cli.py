@@ -17,6 +17,8 @@ exits 1 when a trial's walk raised (trials.jsonl says what), its success rates b
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from pathlib import Path
 
@@ -49,8 +51,8 @@ def _positive_float(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{value} must be > 0")
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"{value} must be a finite number > 0")
     return value
 
 
@@ -179,6 +181,37 @@ def _add_run(commands) -> None:
                           "timing (docs/realtime.md)")
 
 
+def _import_pybullet_quietly() -> None:
+    """pybullet prints its build time on stderr when it is imported: import it with stderr
+    muted, so that an error found once the plant is built is still the only line there."""
+    if "pybullet" in sys.modules:
+        return
+    sys.stderr.flush()
+    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet  # noqa: F401
+    except ImportError:
+        pass  # the plant's own import says so, unmuted
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+def _make_directory(option: str, given: Path, directory: Path) -> None:
+    """Creates ``directory`` (for ``option given``), or UsageError saying why it cannot be."""
+    for parent in (directory, *directory.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise UsageError(f"{option} {given}: {parent} exists and is not a directory")
+            break
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{option} {given}: cannot create {directory} ({exc.strerror})") from None
+
+
 def _run(args) -> int:
     from .config import ConfigError, load_config
     from .experiments.scenarios import OVERLAYS, PLANT_OVERLAYS, DriverMissing, run_scenario
@@ -197,26 +230,24 @@ def _run(args) -> int:
         raise UsageError(f"--realtime with sensing.enabled ({args.scenario}) is not supported "
                          f"yet: run it without --realtime (its real-time factor is in "
                          f"result.json)")
+    _import_pybullet_quietly()
     from .experiments.faults import check_fault_config
+    from .sim.config import PlantConfig, PlantConfigError
 
     try:
         check_fault_config(config, realtime=args.realtime)
+        PlantConfig.from_mapping(config)  # the plant's own rules, before anything is written
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = args.out if args.out is not None else Path("out") / args.scenario
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a directory")
+    _make_directory("--out", out, out)
     if args.video is not None:
-        try:
-            args.video.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise UsageError(f"--video {args.video}: cannot create its directory "
-                             f"({exc.strerror})") from None
+        _make_directory("--video", args.video, args.video.parent)
     try:
         result = run_scenario(args.scenario, config, plant=args.plant, out_dir=out,
                               progress=not args.no_progress, video=args.video,
                               realtime=args.realtime)
-    except DriverMissing as exc:
+    except (DriverMissing, PlantConfigError) as exc:  # the plant could not be built as set
         raise UsageError(str(exc)) from None
     print(result.summary)
     for note in result.notes:

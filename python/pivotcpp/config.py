@@ -640,7 +640,11 @@ def parse_override(text: str) -> tuple[str, Any]:
     except _TOML_ERRORS as exc:
         if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", raw):
             return key, raw  # a bare word: the string fallback
-        raise ConfigError(f"{key}: '{raw}' is not a TOML value ({_toml_reason(exc)})") from None
+        spec = SCHEMA.get(ALIASES.get(key, key))
+        hint = (f"; a string with other characters than letters, digits, _ and - needs quotes: "
+                f"{key}='\"{raw}\"'" if spec is not None and spec.kind == "str" else "")
+        message = f"{key}: '{raw}' is not a TOML value ({_toml_reason(exc)}){hint}"
+        raise ConfigError(message) from None
 
 
 def _override_layer(text: str) -> dict[str, Any]:
