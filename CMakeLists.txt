@@ -31,6 +31,28 @@ if(PIVOT_NATIVE)
   target_compile_options(pivot_arch INTERFACE -march=native)
 endif()
 
+# Sanitizers for our own targets (`make sanitize`: build/asan, build/tsan). Every target that takes
+# our warnings is ours, so it takes the sanitizers too; system libraries stay uninstrumented.
+# A finding aborts the process (-fno-sanitize-recover), so a test that trips one fails.
+set(PIVOT_SANITIZE "" CACHE STRING
+    "Sanitizers for our own targets: empty (none), \"address,undefined\" or \"thread\"")
+set_property(CACHE PIVOT_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
+add_library(pivot_sanitize INTERFACE)
+if(PIVOT_SANITIZE)
+  if(NOT PIVOT_SANITIZE MATCHES "^(address|undefined|address,undefined|undefined,address|thread)$")
+    message(FATAL_ERROR "pivotcpp: PIVOT_SANITIZE=\"${PIVOT_SANITIZE}\", expected "
+                        "\"address,undefined\", \"address\", \"undefined\" or \"thread\" "
+                        "(ThreadSanitizer cannot be combined with AddressSanitizer)")
+  endif()
+  target_compile_options(pivot_sanitize INTERFACE -fsanitize=${PIVOT_SANITIZE}
+                                                  -fno-sanitize-recover=all -fno-omit-frame-pointer
+                                                  # GCC 12 + sanitizers: false positives on the
+                                                  # `__m512 __Y = __Y;` of avx512fintrin.h
+                                                  $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>)
+  target_link_options(pivot_sanitize INTERFACE -fsanitize=${PIVOT_SANITIZE})
+endif()
+target_link_libraries(pivot_warnings INTERFACE pivot_sanitize)
+
 # --- pivot::qp: our header-only dense QP solver -------------------------------------------------
 add_library(pivot_qp INTERFACE)
 add_library(pivot::qp ALIAS pivot_qp)

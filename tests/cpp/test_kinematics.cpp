@@ -15,18 +15,7 @@
 #include "pivot/kinematics/arm_kinematics.hpp"
 #include "pivot/kinematics/urdf_tree.hpp"
 
-// --- allocation counter (as in test_mpc.cpp): interpose glibc's malloc ------------------------
-#if defined(__GLIBC__)
-extern "C" void* __libc_malloc(std::size_t size);
-namespace {
-long g_malloc_calls = 0;
-}
-extern "C" void* malloc(std::size_t size) {
-  ++g_malloc_calls;
-  return __libc_malloc(size);
-}
-#define PIVOT_TEST_COUNTS_MALLOC 1
-#endif
+#include "malloc_counter.hpp"
 
 namespace {
 
@@ -259,11 +248,11 @@ TEST(Kinematics, HotPathAllocatesNothing) {
   arm.fk(q + VectorXd::Constant(7, 0.05), T);  // a reachable target near q
   const Vector3d p = T.translation();
   const Quaterniond R(T.linear());
-  const long before = g_malloc_calls;
+  const long before = pivot::test::malloc_calls();
   bool ok = arm.fk(q, T);
   ok = arm.velocity_ik(q, twist, qdot) && ok;
   const auto r = arm.ik(p, R, q, q_out);
-  const long allocations = g_malloc_calls - before;
+  const long allocations = pivot::test::malloc_calls() - before;
   EXPECT_TRUE(ok);
   EXPECT_TRUE(r.ok) << r.iterations << " iterations, position error " << r.position_error_m
                     << " m, orientation error " << r.orientation_error_rad << " rad";
