@@ -82,19 +82,22 @@ class Sda5fPlant(HandsPlant):
 
     def __init__(self, config: Mapping | PlantConfig | None = None, *, gui: bool | None = None,
                  cache_dir=None, urdf_path=None):
-        super().__init__(config, gui=gui, cache_dir=cache_dir)
+        # The URDF is checked before PyBullet connects: a bad one leaves nothing behind.
+        plant_config = (config if isinstance(config, PlantConfig)
+                        else PlantConfig.from_mapping(config))
         self.urdf_path = Path(urdf_path) if urdf_path is not None else (
-            Path(self.config.sda5f_urdf) if self.config.sda5f_urdf else default_urdf_path())
+            Path(plant_config.sda5f_urdf) if plant_config.sda5f_urdf else default_urdf_path())
         if not self.urdf_path.is_file():
             raise PlantConfigError(f"sda5f.urdf: no such file {str(self.urdf_path)!r}")
+        self._kin: dict[str, object] = {}
+        self._check_urdf()
+        super().__init__(plant_config, gui=gui, cache_dir=cache_dir)
         self.robot_id = -1
         self.arm_of_hand: dict[int, str] = {}
         self._joints: dict[int, list[int]] = {}
         self._ft_joint: dict[int, int] = {}
         self._ball_link: dict[int, int] = {}
         self._below_sensor_kg: dict[int, float] = {}
-        self._kin: dict[str, object] = {}
-        self._check_urdf()
 
     def _check_urdf(self):
         """The URDF must parse and hold the chains and links the plant drives (base_link ->
