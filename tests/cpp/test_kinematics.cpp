@@ -117,6 +117,18 @@ TEST(Kinematics, RevoluteJointWithoutLimitsIsRejected) {
   EXPECT_NE(msg.find("limit"), std::string::npos) << msg;
 }
 
+// urdfdom accepts joints that loop back (here a link that is its own child); the walk refuses
+// them, and the looping links must not outlive the refusal (LeakSanitizer, make sanitize).
+TEST(Kinematics, JointsThatDoNotFormATreeAreRejected) {
+  const std::string xml =
+      "<robot name=\"loop\">" + link_xml("a") + link_xml("b") +
+      "<joint name=\"j1\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>"
+      "<joint name=\"j2\" type=\"fixed\"><parent link=\"b\"/><child link=\"b\"/></joint>"
+      "</robot>";
+  const std::string msg = message_of([&] { pivot::kinematics::load_urdf_string(xml, "loop"); });
+  EXPECT_NE(msg.find("link 'b' is reached twice"), std::string::npos) << msg;
+}
+
 TEST(Kinematics, UnknownLinkListsValidOnes) {
   const std::string path = write_temp("planar2.urdf", planar_urdf());
   const std::string msg = message_of([&] { ArmKinematics(path, "base", "hand"); });
@@ -129,6 +141,26 @@ TEST(Kinematics, TooShortChainIsRejected) {
   const std::string path = write_temp("planar3.urdf", planar_urdf());
   const std::string msg = message_of([&] { ArmKinematics(path, "l1", "tip", 7); });
   EXPECT_NE(msg.find("has 1 joints, expected at least 7"), std::string::npos) << msg;
+}
+
+// min_joints = 0 admits a chain of fixed joints: FK is its constant pose and IK has nothing to
+// move (it reported the error, then stepped with maxCoeff of an empty vector: undefined).
+TEST(Kinematics, ChainWithoutJointsHasAConstantPose) {
+  const std::string path = write_temp("planar4.urdf", planar_urdf());
+  ArmKinematics arm(path, "l2", "tip", 0);
+  ASSERT_EQ(arm.num_joints(), 0);
+  const VectorXd none(0);
+  Isometry3d T;
+  ASSERT_TRUE(arm.fk(none, T));
+  EXPECT_LT((T.translation() - Vector3d(kL2, 0, 0)).norm(), 1e-12);
+  VectorXd q_out(0);
+  const auto at = arm.ik(T.translation(), Quaterniond(T.linear()), none, q_out);
+  EXPECT_TRUE(at.ok);
+  const auto off = arm.ik(T.translation() + Vector3d(0, 0, 0.1), Quaterniond(T.linear()), none,
+                          q_out);
+  EXPECT_FALSE(off.ok);
+  EXPECT_EQ(off.iterations, 0);
+  EXPECT_NEAR(off.position_error_m, 0.1, 1e-12);
 }
 
 TEST(Kinematics, InvalidSettingsAreNamed) {

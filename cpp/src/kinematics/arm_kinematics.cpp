@@ -260,7 +260,9 @@ IkResult ArmKinematics::ik(const Eigen::Vector3d& target_position,
     result.orientation_error_rad = error.tail<3>().norm();
     result.ok = result.position_error_m <= settings_.position_tolerance_m &&
                 result.orientation_error_rad <= settings_.orientation_tolerance_rad;
-    if (result.ok || result.iterations >= settings_.max_iterations) break;
+    // N == 0 (a chain of fixed joints, allowed by min_joints <= 0): nothing to move, and the
+    // step's maxCoeff below is undefined on an empty vector.
+    if (result.ok || result.iterations >= settings_.max_iterations || N == 0) break;
     if (!velocity_ik(q_, error, dq_)) break;
     const double largest = dq_.cwiseAbs().maxCoeff();
     if (largest > settings_.max_step_rad) dq_ *= settings_.max_step_rad / largest;

@@ -80,8 +80,12 @@ void add_children(const urdf::Link& link, KDL::Tree& tree) {
                                to_kdl(joint.parent_to_joint_origin_transform),
                                to_kdl(child->inertial.get()));
     if (!tree.addSegment(segment, link.name)) {
-      throw std::invalid_argument("kinematics: could not add link '" + child->name +
-                                  "' under '" + link.name + "' to the KDL tree (duplicate name?)");
+      // urdfdom refuses duplicate link names, so the link was reached twice: it is its own
+      // ancestor or has two parent joints.
+      throw std::invalid_argument(
+          "kinematics: link '" + child->name + "' is reached twice (again under '" + link.name +
+          "'): the URDF's joints do not form a tree; hint: every link but the root is the child "
+          "of exactly one joint");
     }
     add_children(*child, tree);
   }
@@ -97,7 +101,14 @@ UrdfModel finish(urdf::ModelInterfaceSharedPtr model, const std::string& reason,
         "<limit lower upper effort velocity> and every link a unique name");
   }
   UrdfModel out;
-  out.tree = to_kdl_tree(*model);
+  try {
+    out.tree = to_kdl_tree(*model);
+  } catch (const std::invalid_argument&) {
+    // urdfdom holds children by shared_ptr: in a model whose joints loop (which it accepts), the
+    // links keep each other alive after the model is dropped. Cut the links before refusing it.
+    for (const auto& [name, link] : model->links_) link->child_links.clear();
+    throw;
+  }
   out.urdf = std::move(model);
   return out;
 }
