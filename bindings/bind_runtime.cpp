@@ -160,6 +160,7 @@ void bind_runtime(py::module_& m) {
             const runtime::FaultCounters& f = self.faults();
             py::dict d;
             d["bad_sensor_ticks"] = f.bad_sensor_ticks;
+            d["postponed_s"] = f.postponed_s;
             d["qp_failures"] = f.qp_failures;
             d["qp_failure_onsets"] = f.qp_failure_onsets;
             d["last_qp_failure"] = std::string(qp::to_string(f.last_qp_failure));

@@ -277,7 +277,9 @@ TEST(GraphWalk, DisturbanceSwitchesDsToQsAtTheNextDecision) {
 }
 
 TEST(GraphWalk, RetargetLandsInQsAndWeightsCause) {
-  Walker w{GaitGraph(Settings{})};
+  Settings s;
+  s.retarget_on_disturbance = true;
+  Walker w{GaitGraph(s)};
   w.start(0.0, kBoxStart, 0.0, WalkTarget{4, 0.0});
   double t = 0.0;
   while (!w.graph().edges()[w.current_edge()].is_step) w.update(t += 0.01);
@@ -305,6 +307,7 @@ TEST(GraphWalk, RetargetLandsInQsAndWeightsCause) {
 TEST(GraphReference, ContinuousAcrossEdgesNodesAndRetarget) {
   Settings s;
   s.policy = pivot::graph::Policy::kGraph;
+  s.retarget_on_disturbance = true;
   Walker w{GaitGraph(s)};
   w.start(0.0, kBoxStart, 0.2, WalkTarget{5, 0.0});
   const double dt = 1e-4;
@@ -426,7 +429,9 @@ TEST(GraphValidation, InvalidGraphsRaiseWithTheReason) {
 
 // ---- allocation-free hot path -------------------------------------------------------------
 TEST(GraphRealtime, UpdateAndSamplingAllocateNothing) {
-  Walker w{GaitGraph(Settings{})};
+  Settings s;
+  s.retarget_on_disturbance = true;  // the retarget's path too
+  Walker w{GaitGraph(s)};
   w.start(0.0, kBoxStart, 0.0, WalkTarget{6, 0.0});
   Eigen::MatrixXd X(6, 10);
   const Vector3d f(0, 20, 0);

@@ -166,7 +166,7 @@ TEST(ControllerTick, BeforeStartIsNotStarted) {
   EXPECT_STREQ(pivot::runtime::to_string(TickStatus::kNotStarted), "not_started");
 }
 
-TEST(ControllerTick, NanSensorsRepeatThePreviousCommand) {
+TEST(ControllerTick, NanSensorsHoldThePreviousCommand) {
   const ControllerSettings s;
   Controller controller(s);
   controller.start(resting_sensors(s, 0.0), WalkTarget{});
@@ -190,7 +190,10 @@ TEST(ControllerTick, NanSensorsRepeatThePreviousCommand) {
     Command out;
     EXPECT_EQ(controller.tick(bad, out), TickStatus::kBadSensors) << "fault " << f;
     EXPECT_EQ(out.status, TickStatus::kBadSensors);
-    EXPECT_TRUE(same_hand_commands(out, good)) << "fault " << f;
+    // A hold: the last good command with its velocities zeroed.
+    Command held = good;
+    for (auto& h : held.hand) h.velocity.setZero();
+    EXPECT_TRUE(same_hand_commands(out, held)) << "fault " << f;
     EXPECT_TRUE(same_bits(out.euler_reference, good.euler_reference));
     EXPECT_EQ(out.node, good.node);
   }
@@ -435,6 +438,60 @@ TEST(ControllerFaults, QpIterationCapIsRealAndRestorable) {
   EXPECT_EQ(capped_controller.faults().qp_failures, 0);
 }
 
+// After a blind stretch the plan waits for the time the hands held: the reference on return is
+// the one the next tick would have had without the stretch.
+TEST(ControllerFaults, ThePlanWaitsForABlindStretch) {
+  const ControllerSettings s;
+  Controller blind(s), clean(s);
+  blind.start(resting_sensors(s, 0.0), WalkTarget{});
+  clean.start(resting_sensors(s, 0.0), WalkTarget{});
+  Command a, b;
+  for (int k = 0; k <= 60; ++k) {
+    blind.tick(resting_sensors(s, 0.01 * k), a);
+    clean.tick(resting_sensors(s, 0.01 * k), b);
+  }
+  for (int k = 61; k <= 90; ++k) {
+    Sensors bad = resting_sensors(s, 0.01 * k);
+    bad.hand_position[0].x() = kNaN;
+    ASSERT_EQ(blind.tick(bad, a), TickStatus::kBadSensors);
+  }
+  ASSERT_EQ(blind.tick(resting_sensors(s, 0.91), a), TickStatus::kOk);
+  clean.tick(resting_sensors(s, 0.61), b);
+  EXPECT_NEAR(blind.faults().postponed_s, 0.30, 1e-9);
+  EXPECT_LT((a.euler_reference - b.euler_reference).norm(), 1e-9);
+  EXPECT_LT((a.position_reference - b.position_reference).norm(), 1e-9);
+  // And the clean controller's reference did move over those 0.3 s (the check can fail).
+  clean.tick(resting_sensors(s, 0.91), b);
+  EXPECT_GT((a.euler_reference - b.euler_reference).norm() +
+                (a.position_reference - b.position_reference).norm(),
+            1e-4);
+}
+
+// A force jump across a blind stretch is not a disturbance (the sample before the gap is no
+// baseline); the same jump between two good samples is one.
+TEST(ControllerFaults, AJumpAcrossABlindStretchIsNoDisturbance) {
+  for (const bool blind : {false, true}) {
+    const ControllerSettings s;
+    Controller controller(s);
+    controller.start(resting_sensors(s, 0.0), WalkTarget{});
+    Command c;
+    for (int k = 0; k <= 30; ++k) controller.tick(resting_sensors(s, 0.01 * k), c);
+    ASSERT_EQ(controller.walker().num_disturbances(), 0);
+    int k = 31;
+    if (blind) {
+      for (; k <= 40; ++k) {
+        Sensors bad = resting_sensors(s, 0.01 * k);
+        bad.hand_force[0].z() = kNaN;
+        controller.tick(bad, c);
+      }
+    }
+    Sensors jumped = resting_sensors(s, 0.01 * k);
+    jumped.hand_force[0].z() += 3.0 * s.graph.force_jump_threshold_n;
+    controller.tick(jumped, c);
+    EXPECT_EQ(controller.walker().num_disturbances(), blind ? 0 : 1) << "blind " << blind;
+  }
+}
+
 TEST(ControllerFaults, BadSensorTicksAreCounted) {
   const ControllerSettings s;
   Controller controller(s);
@@ -624,4 +681,11 @@ TEST(ControllerArms, BadArmSettingsAndJointVectorsAreNamed) {
   nan_joints.joint_position[0](3) = kNaN;
   EXPECT_EQ(controller.tick(nan_joints, c), TickStatus::kBadSensors);
   EXPECT_EQ(controller.tick(arm_sensors(s, 0.02), c), TickStatus::kOk);
+  ASSERT_GT(c.joint_velocity[0].norm(), 0.0);  // the walk's first lift moves the arms
+  // Blind, the arms stop: the held command keeps its size but commands no joint motion.
+  EXPECT_EQ(controller.tick(nan_joints, c), TickStatus::kBadSensors);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(c.joint_velocity[i].size(), 7);
+    EXPECT_EQ(c.joint_velocity[i].norm(), 0.0);
+  }
 }

@@ -194,13 +194,16 @@ def test_wrist_force_faults_and_noise_do_not_drop_the_box(fault):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seconds", [0.01, 0.05])
-def test_nan_sensor_samples_repeat_the_previous_command(seconds):
+@pytest.mark.parametrize("seconds", [0.01, 0.05, 0.5])
+def test_nan_sensor_samples_hold_the_previous_command(seconds):
+    """The hands hold while the sensors are bad; back, the plan waits for the time they held
+    (without that, half a second ahead the support foot slipped 57 mm)."""
     run = _walk(["fault.nan_t=1.0", f"fault.nan_s={seconds}"], overlays=("exp1",))
     _completed(run)
     ticks = round(seconds / 0.01)
     assert run.faults["statuses"]["bad_sensors"] == ticks
     assert run.faults["controller"]["bad_sensor_ticks"] == ticks
+    assert run.faults["controller"]["postponed_s"] == pytest.approx(seconds, abs=1e-9)
 
 
 @pytest.mark.slow

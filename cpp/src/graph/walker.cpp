@@ -447,6 +447,14 @@ void Walker::flag_disturbance(double t_s, Cause cause) noexcept {
   on_detection(t_s, cause == Cause::kNone ? Cause::kVision : cause);
 }
 
+void Walker::postpone(double dt_s) noexcept {
+  if (!started_ || done_ || !std::isfinite(dt_s) || dt_s <= 0.0) return;
+  for (int i = 0; i < plan_size_; ++i) plan_[i].t_start += dt_s;
+  // The sample before the gap is no baseline for a jump: the first one after it only primes.
+  detector_.reset();
+  detecting_prev_ = false;
+}
+
 void Walker::reset_disturbance() noexcept {
   disturbed_ = false;
   disturbance_cause_ = pending_cause_ = Cause::kNone;

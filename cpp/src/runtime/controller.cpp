@@ -240,6 +240,7 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   anchor_edge_ = -2;
   faults_ = FaultCounters{};
   qp_failing_ = false;
+  blind_ = false;
   started_ = true;
 }
 
@@ -277,7 +278,14 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   // reference, ω in the body frame.
   if (!sensors_finite(s) || !estimate_state(s)) {
     ++faults_.bad_sensor_ticks;
+    blind_ = true;
+    // Hold: the last targets and forces, no motion (a repeated velocity would keep the hands,
+    // and velocity-controlled arms, moving blind).
     command = last_command_;
+    for (int i = 0; i < 2; ++i) {
+      command.hand[i].velocity.setZero();
+      command.joint_velocity[i].setZero();
+    }
     command.sensor_sequence = s.sequence;
     command.status = TickStatus::kBadSensors;
     return command.status;
@@ -285,6 +293,17 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   const Eigen::Matrix3d R = model::rotation_from_quaternion(box_quaternion_);
   Eigen::Vector3d euler = model::euler_from_rotation(R);
   euler.z() = unwrap_near(euler.z(), last_command_.euler_reference.z());
+
+  // Back from a blind stretch (bad sensors: the hands held the last command): the plan waits
+  // for the time it was held, so the reference resumes where the hands are.
+  if (blind_) {
+    blind_ = false;
+    const double held_s = s.t_s - t_prev_ - settings_.period_s;
+    if (held_s > 0.5 * settings_.period_s) {
+      walker_.postpone(held_s);
+      faults_.postponed_s += held_s;
+    }
+  }
 
   // Gait graph: disturbance check, node arrivals, the reference over the horizon.
   if (sensing()) {

@@ -227,6 +227,8 @@ MATRIX = (
     ("NaN hand force, 1 sample at 1.0 s", ("exp1",), ["fault.nan_t=1.0"], "graph", False),
     ("NaN hand force, 5 samples at 1.0 s", ("exp1",), ["fault.nan_t=1.0", "fault.nan_s=0.05"],
      "graph", False),
+    ("NaN hand force, 0.5 s at 1.0 s", ("exp1",), ["fault.nan_t=1.0", "fault.nan_s=0.5"],
+     "graph", False),
     ("NaN hand position, 5 samples at 1.0 s", ("exp1",),
      ["fault.nan_t=1.0", "fault.nan_s=0.05", "fault.nan_sensor=hand1_position"], "graph", False),
     ("QP infeasible 0.2 s at 1.0 s", ("exp1",), ["fault.qp_t=1.0", "fault.qp_kind=infeasible"],

@@ -349,9 +349,10 @@ def _validate_faults(f: Any, p: str) -> None:
         _num(a["t"], f"{p}.applied[{j}].t")
         _num(a["duration_s"], f"{p}.applied[{j}].duration_s", ge=0.0, nullable=True)
     c = f["controller"]
-    _keys(c, f"{p}.controller", (*_FAULT_COUNTERS, "last_qp_failure"))
+    _keys(c, f"{p}.controller", (*_FAULT_COUNTERS, "postponed_s", "last_qp_failure"))
     for key in _FAULT_COUNTERS:
         _count(c[key], f"{p}.controller.{key}")
+    _num(c["postponed_s"], f"{p}.controller.postponed_s", ge=0.0)
     _text(c["last_qp_failure"], f"{p}.controller.last_qp_failure")
     if not isinstance(f["statuses"], dict):
         raise _fail(f"{p}.statuses", "expected an object")

@@ -94,7 +94,10 @@ struct Settings {
   /// On a detection during an SS → DS/QS edge, re-aim that edge at the new best node (smoothly,
   /// from the current reference state) instead of waiting for the next node. Not for
   /// Cause::kSolver (the controller's QP failed): that re-plan waits for the next node.
-  bool retarget_on_disturbance = true;
+  /// Off by default: in the Monte Carlo sweep (docs/reliability.md) a swing re-aimed at QS
+  /// dragged or slipped far more often than the same swing landed in DS (4/32 against 19/28
+  /// successes of the swing-detected trials); detections during a lift are unaffected.
+  bool retarget_on_disturbance = false;
 
   Policy policy = Policy::kGraph;
   int max_steps = 64;  ///< capacity of the step / event logs (preallocated)

@@ -148,6 +148,11 @@ class Walker {
   void flag_disturbance(double t_s, Cause cause) noexcept;
   /// Clears the J_dst latch (the tail is re-planned).
   void reset_disturbance() noexcept;
+  /// Delays the whole plan by dt_s > 0 (the edge in progress included): the reference at t is
+  /// then what it was at t − dt_s. The controller calls it when its sensors come back after a
+  /// blind stretch, so the walk resumes where its hands stopped instead of jumping ahead. The
+  /// disturbance check restarts from the next sample (a jump across the gap is not one).
+  void postpone(double dt_s) noexcept;
 
   // --- state ---
   bool started() const noexcept { return started_; }

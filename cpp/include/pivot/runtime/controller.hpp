@@ -61,7 +61,7 @@ enum class TickStatus {
   kOk = 0,        ///< commands computed from a solved MPC
   kDone,          ///< the walk ended; holding the rest pose
   kQpNotSolved,   ///< the QP did not solve: last good forces reused
-  kBadSensors,    ///< NaN/Inf in the sensors: last command repeated
+  kBadSensors,    ///< NaN/Inf in the sensors: the last command held (its velocities zeroed)
   kNotStarted,    ///< start() has not been called
 };
 const char* to_string(TickStatus status) noexcept;
@@ -179,8 +179,10 @@ struct ControllerSettings {
 
 /// What went wrong since Controller::start, and how the controller answered (tick statuses).
 struct FaultCounters {
-  /// Ticks with NaN/Inf (or missing joints) in the sensors: the previous command was repeated.
+  /// Ticks with NaN/Inf (or missing joints) in the sensors: the previous command was held.
   int bad_sensor_ticks = 0;
+  /// Time the walk's plan was delayed by after blind stretches (graph::Walker::postpone), s.
+  double postponed_s = 0.0;
   /// Ticks whose QP did not solve: the last solved forces were reused.
   int qp_failures = 0;
   /// Runs of failing QPs; each raised a walker detection with graph::Cause::kSolver (re-plan:
@@ -283,6 +285,7 @@ class Controller {
   double t_prev_ = 0.0;
   FaultCounters faults_{};
   bool qp_failing_ = false;  // the previous tick's QP failed too (onsets flag the walker)
+  bool blind_ = false;       // the previous tick had bad sensors (the plan waits on return)
   qp::Status injected_qp_status_ = qp::Status::kSolved;
   double injected_qp_until_s_ = -1.0;
 };
