@@ -308,8 +308,7 @@ def test_config_replace_checks_like_a_file():
                                                  "box.size[:2]/2 = [0.3, 0.2]"]),
 ])
 def test_the_plant_config_names_the_key(field, value, fragments):
-    exc = error(PlantConfigError, lambda: PlantConfig(**{field: value}), *fragments)
-    assert isinstance(exc, ValueError)
+    error(ValueError, lambda: PlantConfig(**{field: value}), *fragments)
 
 
 def test_the_plant_config_wants_a_mapping():
@@ -459,6 +458,25 @@ def test_nan_in_a_sensor_sample_is_a_status_and_the_previous_command(walk):
         for k in ("hand1_position", "hand2_position", "hand1_force", "hand2_force"):
             np.testing.assert_array_equal(command[k], good[k], err_msg=f"{key}: {k}")
     assert controller.tick(sensors)["status"] == "ok"  # and it recovers
+
+
+def test_nan_joint_positions_are_a_status_too():
+    """The arm controller's joint positions are a sample like the others: NaN is bad_sensors
+    (start() still refuses it: that is configure time)."""
+    cfg = load_config(None, [], overlays=("exp1", "sda5f"))
+    with Sda5fPlant(cfg) as plant:
+        sensors = plant.reset()
+        controller = runtime.Controller(controller_settings(cfg, "qs", plant.arm_settings()))
+        bad = dict(sensors, arm2_joint_position=np.r_[sensors["arm2_joint_position"][:6],
+                                                      np.nan])
+        error(ValueError, lambda: controller.start(bad, graph.WalkTarget(2, 0.0)),
+              "joint_position[1]")
+        controller.start(sensors, graph.WalkTarget(2, 0.0))
+        good = controller.tick(sensors)
+        assert good["status"] == "ok"
+        command = controller.tick(bad)
+        assert command["status"] == "bad_sensors"
+        np.testing.assert_array_equal(command["hand2_position"], good["hand2_position"])
 
 
 @pytest.mark.parametrize("key, value, exc_type, fragments", [

@@ -13,8 +13,10 @@ CAMERA_SIDES = ("front", "back", "left", "right")  # the box's +x, -x, +y, -y at
 
 
 class PlantConfigError(ValueError):
-    """A plant configuration the plant cannot build: one line naming the key and what is
-    allowed (the command line reports it like a ConfigError, exit status 2)."""
+    """The plant cannot be built as configured, found when it is built (the sda5f plant's URDF,
+    where the robot stands, whether its arms reach the box): one line naming the key (the
+    command line reports it like a ConfigError, exit status 2). A bad value of PlantConfig
+    itself is a plain ValueError naming the key."""
 
 
 def _show(value) -> str:
@@ -123,7 +125,8 @@ class PlantConfig:
     def from_mapping(cls, config: Mapping | None = None, **overrides) -> PlantConfig:
         """Read the plant's keys (``box.size``, ``friction.table``, ``hands.ball_radius``,
         ``sim.dt``, ...) from ``config``; ``overrides`` use the field names (``box_size=...``).
-        Raises TypeError if ``config`` is not a Mapping, PlantConfigError for a bad value."""
+        Raises TypeError if ``config`` is not a Mapping, ValueError naming the key for a bad
+        value."""
         if config is not None and not isinstance(config, Mapping):
             raise TypeError(f"config: expected a Mapping (a pivotcpp.config.Config or a nested "
                             f"dict) or None, got {type(config).__name__}")
@@ -156,7 +159,7 @@ class PlantConfig:
                     "sda5f_effort_scale")
         for name in positive:
             if getattr(self, name) <= 0:
-                raise PlantConfigError(f"{keys[name]}: must be > 0, got {getattr(self, name)}")
+                raise ValueError(f"{keys[name]}: must be > 0, got {getattr(self, name)}")
         non_negative = ("friction_table", "friction_hand", "hands_kp_tangential",
                         "hands_kd_tangential", "hands_kd_normal", "hands_kp_normal",
                         "hands_kp_orientation", "hands_kd_orientation", "sim_gravity",
@@ -165,32 +168,32 @@ class PlantConfig:
                         "disturbance_push_t")
         for name in non_negative:
             if getattr(self, name) < 0:
-                raise PlantConfigError(f"{keys[name]}: must be >= 0, got {getattr(self, name)}")
+                raise ValueError(f"{keys[name]}: must be >= 0, got {getattr(self, name)}")
         if not np.linalg.norm(self.disturbance_push_direction) > 1e-9:
-            raise PlantConfigError(f"disturbance.push_direction: must be non-zero (it is "
-                                   f"normalised), got {_show(self.disturbance_push_direction)}")
+            raise ValueError(f"disturbance.push_direction: must be non-zero (it is "
+                             f"normalised), got {_show(self.disturbance_push_direction)}")
         if self.camera_side not in CAMERA_SIDES:
-            raise PlantConfigError(f"camera.side: must be one of {', '.join(CAMERA_SIDES)}, got "
-                                   f"{self.camera_side!r}")
+            raise ValueError(f"camera.side: must be one of {', '.join(CAMERA_SIDES)}, got "
+                             f"{self.camera_side!r}")
         if not 0 < self.camera_fov_deg < 180:
-            raise PlantConfigError(f"camera.fov_deg: must be in (0, 180), got "
-                                   f"{self.camera_fov_deg}")
+            raise ValueError(f"camera.fov_deg: must be in (0, 180), got "
+                             f"{self.camera_fov_deg}")
         half_top = [s / 2 for s in self.box_size[:2]]
         if any(abs(x) > h for x, h in zip(self.disturbance_bottle_position, half_top)):
-            raise PlantConfigError(f"disturbance.bottle_position = "
-                                   f"{_show(self.disturbance_bottle_position)} must be on the "
-                                   f"box's top (|x|, |y| <= box.size[:2]/2 = {_show(half_top)})")
+            raise ValueError(f"disturbance.bottle_position = "
+                             f"{_show(self.disturbance_bottle_position)} must be on the "
+                             f"box's top (|x|, |y| <= box.size[:2]/2 = {_show(half_top)})")
         if min(self.box_size) <= 0 or min(self.table_size) <= 0:
-            raise PlantConfigError(f"box.size and table.size must be positive, got "
-                                   f"{_show(self.box_size)}, {_show(self.table_size)}")
+            raise ValueError(f"box.size and table.size must be positive, got "
+                             f"{_show(self.box_size)}, {_show(self.table_size)}")
         ratio = self.sim_control_period_s / self.sim_dt
         if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-6:
-            raise PlantConfigError(f"sim.control_period_s ({self.sim_control_period_s}) must be a "
-                                   f"whole number of sim.dt ({self.sim_dt}); hint: 0.01 with dt "
-                                   f"0.001")
+            raise ValueError(f"sim.control_period_s ({self.sim_control_period_s}) must be a "
+                             f"whole number of sim.dt ({self.sim_dt}); hint: 0.01 with dt "
+                             f"0.001")
         if not 0 <= self.hands_contact_ahead < self.box_size[0] / 2:
-            raise PlantConfigError(f"hands.contact_ahead must be in [0, box.size x / 2 = "
-                                   f"{self.box_size[0] / 2}), got {self.hands_contact_ahead}")
+            raise ValueError(f"hands.contact_ahead must be in [0, box.size x / 2 = "
+                             f"{self.box_size[0] / 2}), got {self.hands_contact_ahead}")
 
 
 def _checked_field(f, value):
@@ -199,30 +202,30 @@ def _checked_field(f, value):
     key = config_key(f)
     if isinstance(f.default, str):
         if not isinstance(value, str):
-            raise PlantConfigError(f"{key}: expected a string, got {_show(value)}")
+            raise ValueError(f"{key}: expected a string, got {_show(value)}")
         return value
     if isinstance(f.default, bool):
         if not isinstance(value, (bool, np.bool_)):
-            raise PlantConfigError(f"{key}: expected true or false, got {_show(value)}")
+            raise ValueError(f"{key}: expected true or false, got {_show(value)}")
         return bool(value)
     if isinstance(f.default, tuple):
         n = len(f.default)
         items = list(value) if isinstance(value, (tuple, list, np.ndarray)) else None
         if (items is None or len(items) != n or not all(_is_number(x) for x in items)
                 or not all(math.isfinite(x) for x in items)):
-            raise PlantConfigError(f"{key}: expected {n} finite numbers, got {_show(value)}")
+            raise ValueError(f"{key}: expected {n} finite numbers, got {_show(value)}")
         return tuple(float(x) for x in items)
     if not _is_number(value):
-        raise PlantConfigError(f"{key}: expected a number, got {_show(value)}")
+        raise ValueError(f"{key}: expected a number, got {_show(value)}")
     try:
         finite = math.isfinite(value)
     except OverflowError:  # an int beyond the float range
         finite = False
     if not finite:
-        raise PlantConfigError(f"{key}: expected a finite number, got {_show(value)}")
+        raise ValueError(f"{key}: expected a finite number, got {_show(value)}")
     if isinstance(f.default, int):
         if value != int(value):
-            raise PlantConfigError(f"{key}: expected an integer, got {_show(value)}")
+            raise ValueError(f"{key}: expected an integer, got {_show(value)}")
         return int(value)
     return float(value)
 
