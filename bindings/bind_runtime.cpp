@@ -100,6 +100,8 @@ void bind_runtime(py::module_& m) {
       .def_readwrite("graph", &ControllerSettings::graph)
       .def_readwrite("impedance", &ControllerSettings::impedance)
       .def_readwrite("period_s", &ControllerSettings::period_s)
+      .def_readwrite("blind_coast_s", &ControllerSettings::blind_coast_s)
+      .def_readwrite("blind_settle_s", &ControllerSettings::blind_settle_s)
       .def_readwrite("arms", &ControllerSettings::arms)
       .def_readwrite("sensing", &ControllerSettings::sensing)
       .def("validate", &ControllerSettings::validate);

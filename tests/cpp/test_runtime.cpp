@@ -190,10 +190,12 @@ TEST(ControllerTick, NanSensorsHoldThePreviousCommand) {
     Command out;
     EXPECT_EQ(controller.tick(bad, out), TickStatus::kBadSensors) << "fault " << f;
     EXPECT_EQ(out.status, TickStatus::kBadSensors);
-    // A hold: the last good command with its velocities zeroed.
+    // Within blind_coast_s of the last good tick (0.04 s) the last good command goes on; after
+    // it (and with a NaN time), a hold: the same command with its velocities zeroed.
     Command held = good;
     for (auto& h : held.hand) h.velocity.setZero();
-    EXPECT_TRUE(same_hand_commands(out, held)) << "fault " << f;
+    const bool coasting = std::isfinite(bad.t_s) && bad.t_s - 0.04 <= s.blind_coast_s + 1e-9;
+    EXPECT_TRUE(same_hand_commands(out, coasting ? good : held)) << "fault " << f;
     EXPECT_TRUE(same_bits(out.euler_reference, good.euler_reference));
     EXPECT_EQ(out.node, good.node);
   }
@@ -455,9 +457,11 @@ TEST(ControllerFaults, ThePlanWaitsForABlindStretch) {
     bad.hand_position[0].x() = kNaN;
     ASSERT_EQ(blind.tick(bad, a), TickStatus::kBadSensors);
   }
+  // Blind from 0.61 to 0.90: the first blind_coast_s coast on, the rest (0.27 s) is held.
   ASSERT_EQ(blind.tick(resting_sensors(s, 0.91), a), TickStatus::kOk);
-  clean.tick(resting_sensors(s, 0.61), b);
-  EXPECT_NEAR(blind.faults().postponed_s, 0.30, 1e-9);
+  const double held = 0.30 - s.blind_coast_s;
+  clean.tick(resting_sensors(s, 0.91 - held), b);
+  EXPECT_NEAR(blind.faults().postponed_s, held, 1e-9);
   EXPECT_LT((a.euler_reference - b.euler_reference).norm(), 1e-9);
   EXPECT_LT((a.position_reference - b.position_reference).norm(), 1e-9);
   // And the clean controller's reference did move over those 0.3 s (the check can fail).
@@ -489,6 +493,18 @@ TEST(ControllerFaults, AJumpAcrossABlindStretchIsNoDisturbance) {
     jumped.hand_force[0].z() += 3.0 * s.graph.force_jump_threshold_n;
     controller.tick(jumped, c);
     EXPECT_EQ(controller.walker().num_disturbances(), blind ? 0 : 1) << "blind " << blind;
+    if (blind) {
+      // Within blind_settle_s no jump counts; after it, one does again.
+      Sensors back = resting_sensors(s, 0.01 * k + 0.05);
+      controller.tick(back, c);
+      EXPECT_EQ(controller.walker().num_disturbances(), 0);
+      const double t_after = 0.01 * k + s.blind_settle_s + 0.01;
+      controller.tick(resting_sensors(s, t_after), c);
+      Sensors late_jump = resting_sensors(s, t_after + 0.01);
+      late_jump.hand_force[0].z() += 3.0 * s.graph.force_jump_threshold_n;
+      controller.tick(late_jump, c);
+      EXPECT_EQ(controller.walker().num_disturbances(), 1);
+    }
   }
 }
 
@@ -682,7 +698,9 @@ TEST(ControllerArms, BadArmSettingsAndJointVectorsAreNamed) {
   EXPECT_EQ(controller.tick(nan_joints, c), TickStatus::kBadSensors);
   EXPECT_EQ(controller.tick(arm_sensors(s, 0.02), c), TickStatus::kOk);
   ASSERT_GT(c.joint_velocity[0].norm(), 0.0);  // the walk's first lift moves the arms
-  // Blind, the arms stop: the held command keeps its size but commands no joint motion.
+  // Blind beyond blind_coast_s, the arms stop: the held command keeps its size but commands no
+  // joint motion.
+  nan_joints.t_s = 0.02 + s.blind_coast_s + 0.01;
   EXPECT_EQ(controller.tick(nan_joints, c), TickStatus::kBadSensors);
   for (int i = 0; i < 2; ++i) {
     EXPECT_EQ(c.joint_velocity[i].size(), 7);

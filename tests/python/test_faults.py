@@ -196,14 +196,18 @@ def test_wrist_force_faults_and_noise_do_not_drop_the_box(fault):
 @pytest.mark.slow
 @pytest.mark.parametrize("seconds", [0.01, 0.05, 0.5])
 def test_nan_sensor_samples_hold_the_previous_command(seconds):
-    """The hands hold while the sensors are bad; back, the plan waits for the time they held
-    (without that, half a second ahead the support foot slipped 57 mm)."""
+    """A glitch coasts on the last command; longer, the hands hold and, back, the plan waits for
+    the time they held (without that, half a second ahead the support foot slipped 57 mm)."""
     run = _walk(["fault.nan_t=1.0", f"fault.nan_s={seconds}"], overlays=("exp1",))
     _completed(run)
     ticks = round(seconds / 0.01)
     assert run.faults["statuses"]["bad_sensors"] == ticks
     assert run.faults["controller"]["bad_sensor_ticks"] == ticks
-    assert run.faults["controller"]["postponed_s"] == pytest.approx(seconds, abs=1e-9)
+    coast = runtime.ControllerSettings().blind_coast_s
+    held = seconds - coast if seconds - coast > 0.005 else 0.0
+    assert run.faults["controller"]["postponed_s"] == pytest.approx(held, abs=1e-9)
+    # No false alarm from the controller's own stop and restart: DS all the way.
+    assert [s.mode for s in run.steps] == ["DS", "DS"] and not run.mode_switches
 
 
 @pytest.mark.slow

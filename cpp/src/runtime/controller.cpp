@@ -117,6 +117,10 @@ void ControllerSettings::validate() const {
               std::to_string(min_squeeze_n));
   require(std::isfinite(period_s) && period_s > 0.0,
           "period_s must be > 0, got " + std::to_string(period_s));
+  require(std::isfinite(blind_coast_s) && blind_coast_s >= 0.0,
+          "blind_coast_s must be >= 0, got " + std::to_string(blind_coast_s));
+  require(std::isfinite(blind_settle_s) && blind_settle_s >= 0.0,
+          "blind_settle_s must be >= 0, got " + std::to_string(blind_settle_s));
   require((graph.box_size_m - box_size_m).norm() < 1e-12,
           "graph.box_size_m must equal box_size_m (one box)");
   mpc.validate();
@@ -241,6 +245,7 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   faults_ = FaultCounters{};
   qp_failing_ = false;
   blind_ = false;
+  settle_until_s_ = -1.0;
   started_ = true;
 }
 
@@ -279,12 +284,14 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   if (!sensors_finite(s) || !estimate_state(s)) {
     ++faults_.bad_sensor_ticks;
     blind_ = true;
-    // Hold: the last targets and forces, no motion (a repeated velocity would keep the hands,
-    // and velocity-controlled arms, moving blind).
+    // A glitch coasts on the last command; longer, hold: the last targets and forces, no motion
+    // (a repeated velocity would keep the hands, and velocity-controlled arms, moving blind).
     command = last_command_;
-    for (int i = 0; i < 2; ++i) {
-      command.hand[i].velocity.setZero();
-      command.joint_velocity[i].setZero();
+    if (!(s.t_s - t_prev_ <= settings_.blind_coast_s + 1e-9)) {
+      for (int i = 0; i < 2; ++i) {
+        command.hand[i].velocity.setZero();
+        command.joint_velocity[i].setZero();
+      }
     }
     command.sensor_sequence = s.sequence;
     command.status = TickStatus::kBadSensors;
@@ -298,17 +305,20 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   // for the time it was held, so the reference resumes where the hands are.
   if (blind_) {
     blind_ = false;
-    const double held_s = s.t_s - t_prev_ - settings_.period_s;
+    const double blind_s = s.t_s - t_prev_ - settings_.period_s;
+    const double held_s = blind_s - settings_.blind_coast_s;
     if (held_s > 0.5 * settings_.period_s) {
       walker_.postpone(held_s);
       faults_.postponed_s += held_s;
+      settle_until_s_ = s.t_s + settings_.blind_settle_s;
     }
   }
+  const bool settling = s.t_s < settle_until_s_;
 
   // Gait graph: disturbance check, node arrivals, the reference over the horizon.
   if (sensing()) {
     walker_.update(s.t_s);
-    detect(s.t_s);
+    if (!settling) detect(s.t_s);
     // The response to a detected load is the switching controller's (like the re-plan): DS only
     // and QS only walk on as planned.
     const double tau = settings_.sensing.load_adapt_s;
@@ -319,6 +329,8 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
         load_n_[i] += gain * (s.hand_force[i].z() - last_command_.hand[i].force.z());
       }
     }
+  } else if (settling) {
+    walker_.update(s.t_s);  // time only; the detector was reset by postpone and primes after
   } else {
     walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
   }

@@ -169,6 +169,13 @@ struct ControllerSettings {
   control::ImpedanceGains impedance{};
   /// Control period (s): the impedance integrates over it.
   double period_s = 0.01;
+  /// Bad sensors (a blind stretch): for up to blind_coast_s the last command goes on unchanged
+  /// (a glitch of a sample or two); after that it is held with its velocities zeroed (hands and
+  /// arms stop) and, when the sensors return, the plan waits for the time held.
+  double blind_coast_s = 0.03;
+  /// After a hold, no disturbance is detected for this long: stopping and restarting the hands
+  /// is a force transient of the controller's own.
+  double blind_settle_s = 0.3;
   /// Optional arm layer (IK to joint velocities); off: hand commands only.
   ArmSettings arms{};
   /// Where the box state comes from (default: the plant's box_* sensors).
@@ -286,6 +293,7 @@ class Controller {
   FaultCounters faults_{};
   bool qp_failing_ = false;  // the previous tick's QP failed too (onsets flag the walker)
   bool blind_ = false;       // the previous tick had bad sensors (the plan waits on return)
+  double settle_until_s_ = -1.0;  // no detection before this (after a blind stretch)
   qp::Status injected_qp_status_ = qp::Status::kSolved;
   double injected_qp_until_s_ = -1.0;
 };
