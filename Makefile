@@ -92,12 +92,13 @@ sanitize: build/.apt-ok $(VENV)/.deps-ok
 # Fuzzing, bounded: first every input of tests/fuzz/corpus once (a regression fails here, the same
 # way every time), then FUZZ_SECONDS of new inputs per target. New coverage goes to build/fuzz/work,
 # a crash's reproducer to build/fuzz/artifacts: keep it in the corpus once the bug is fixed.
+# Both targets read the sources (the kinematics compiled in, config.py imported): no install.
 FUZZ_SECONDS ?= 45
 FUZZ_DIR := build/fuzz
 FUZZ_ARGS = -max_total_time=$(FUZZ_SECONDS) -timeout=10 -print_final_stats=1
 FUZZ_URDF = LSAN_OPTIONS=suppressions=tests/fuzz/lsan.supp $(FUZZ_DIR)/fuzz_urdf
 
-fuzz: setup
+fuzz: $(VENV)/.deps-ok
 	CXX=clang++ $(VENV)/bin/cmake -S tests/fuzz -B $(FUZZ_DIR) -G Ninja \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja)
 	$(VENV)/bin/cmake --build $(FUZZ_DIR) -j $(JOBS)

@@ -1,4 +1,5 @@
-"""atheris target (make fuzz): pivotcpp.config's load_config and parse_override.
+"""atheris target (make fuzz): pivotcpp.config's load_config and parse_override, from the source
+tree (python/pivotcpp/config.py and its configs/), not from the installed package.
 
 An input is a TOML file, optionally followed by a line ``#--set`` and then one ``--set`` string
 (``dotted.key=value``) per line; the seeds in tests/fuzz/corpus/config/ show the shape. Each
@@ -14,6 +15,8 @@ ConfigError (a ValueError) is how these functions refuse input; any other except
 from __future__ import annotations
 
 import atexit
+import importlib
+import importlib.util
 import json
 import shutil
 import sys
@@ -21,6 +24,14 @@ import tempfile
 from pathlib import Path
 
 import atheris
+
+# The package from the source tree, its __init__ not run (it loads the C++ extension, which the
+# configuration does not use): the fuzzing sees the working tree's loader, needs no install, and
+# does not race with a reinstall of the package.
+SOURCE = Path(__file__).resolve().parents[2] / "python" / "pivotcpp"
+_spec = importlib.util.spec_from_file_location("pivotcpp", SOURCE / "__init__.py",
+                                               submodule_search_locations=[str(SOURCE)])
+sys.modules["pivotcpp"] = importlib.util.module_from_spec(_spec)
 
 # Coverage feedback from our loader only: instrumenting tomllib too (stdlib, not ours) halves the
 # executions per second, and the schema's dictionary below already speaks TOML.
