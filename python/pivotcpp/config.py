@@ -297,13 +297,13 @@ SCHEMA: dict[str, Key] = {
                          "answer discarded as infeasible",
                          choices=("max_iterations", "infeasible")),
     "fault.qp_max_iterations": Key("int", "the iteration cap while fault.qp_kind = "
-                                   "\"max_iterations\"", ge=1),
+                                   "\"max_iterations\"", ge=1, le=100000),
     "fault.overrun_t": Key("float", "--realtime: from this plant time, fault.overrun_ticks "
                            "ticks of the controller thread overrun; unset: none", "s", ge=0.0,
                            optional=True),
     "fault.overrun_extra_s": Key("float", "how long each overrunning tick busy-waits", "s",
                                  gt=0.0, le=1.0),
-    "fault.overrun_ticks": Key("int", "how many ticks overrun", ge=1),
+    "fault.overrun_ticks": Key("int", "how many ticks overrun", ge=1, le=100000),
     "sim.dt": Key("float", "physics step", "s", gt=0.0, le=0.01),
     "sim.control_period_s": Key("float", "controller tick period (a multiple of sim.dt)", "s",
                                 gt=0.0),
