@@ -706,18 +706,15 @@ def summary_markdown(doc: Mapping[str, Any]) -> str:
         reasons = doc["failures_by_reason"][policy]
         lines.append(f"- {names[policy]}: " + ("none" if not reasons else "; ".join(
             f"{count} × {reason}" for reason, count in reasons.items())))
-    lines += ["", "Success by the DS edge under way when the disturbance came (both policies "
-                  "walk DS until a detection):", "",
-              "| edge | trials | DS + QS (switching) | DS only |", "|---|---|---|---|"]
-    for phase, r in doc["by_phase"].items():
-        lines.append(f"| {phase} | {r['trials']} | {r['successes']['graph']} | "
-                     f"{r['successes']['ds']} |")
-    lines += ["", "Success by the DS edge under way at the switching controller's first "
-                  "detection:", "",
-              "| detected during | trials | DS + QS (switching) | DS only |", "|---|---|---|---|"]
-    for edge, r in doc["by_detection_edge"].items():
-        lines.append(f"| {edge} | {r['trials']} | {r['successes']['graph']} | "
-                     f"{r['successes']['ds']} |")
+    for title, first, key in (
+            ("Success by the DS edge under way when the disturbance came (both policies walk DS "
+             "until a detection):", "edge", "by_phase"),
+            ("Success by the DS edge under way at the switching controller's first detection:",
+             "detected during", "by_detection_edge")):
+        lines += ["", title, "", f"| {first} | trials | DS + QS (switching) | DS only |",
+                  "|---|---|---|---|"]
+        lines += [f"| {name} | {r['trials']} | {r['successes']['graph']} | "
+                  f"{r['successes']['ds']} |" for name, r in doc[key].items()]
     lines += ["", "Failures of the switching controller:", "",
               "| trial | disturbance | at (s) | edge | detected (s) | modes | failure |",
               "|---|---|---|---|---|---|---|"]
