@@ -79,6 +79,11 @@ def test_faults_the_run_cannot_inject_are_refused():
         check_fault_config(load_config(None, ["noise.image_std=3"]), realtime=False)
     with pytest.raises(ValueError, match="fault.overrun_t.*--realtime"):
         check_fault_config(load_config(None, ["fault.overrun_t=1"]), realtime=False)
+    with pytest.raises(ValueError, match="box_quaternion.*sensing mode"):
+        check_fault_config(load_config(None, ["fault.nan_t=1", "fault.nan_sensor=box_quaternion",
+                                              "sensing.enabled=true"]), realtime=False)
+    check_fault_config(load_config(None, ["fault.nan_t=1", "fault.nan_sensor=box_quaternion"]),
+                       realtime=False)  # the plant's state is the controller's input here
     with pytest.raises(ValueError, match="fault.qp_t.*lockstep"):
         check_fault_config(load_config(None, ["fault.qp_t=1"]), realtime=True)
     with pytest.raises(ConfigError, match="fault.occluded_face"):

@@ -46,6 +46,10 @@ def check_fault_config(config: Mapping, realtime: bool) -> None:
     if config["noise.image_std"] > 0 and not config["sensing.enabled"]:
         raise ValueError("noise.image_std > 0 but the controller does not use the cameras: set "
                          "sensing.enabled = true (or noise.image_std = 0)")
+    if (config["fault.nan_t"] is not None and config["fault.nan_sensor"] == "box_quaternion"
+            and config["sensing.enabled"]):
+        raise ValueError("fault.nan_sensor = \"box_quaternion\": in sensing mode the controller "
+                         "never sees the plant's box_* sensors; choose a hand sensor")
     if config["fault.qp_t"] is not None and realtime:
         raise ValueError("fault.qp_t changes the controller's QP, which the real-time thread "
                          "owns while it runs: inject it in lockstep (without --realtime)")
