@@ -189,7 +189,7 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         sensors = plant.reset()
         arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
         settings = controller_settings(config, policy, arms)
-        channel = SensorChannel(config, plant)
+        channel = SensorChannel(config)
         seen = channel.sensors if channel.enabled else (lambda s: s)
         feed = None
         if config["sensing.enabled"]:
@@ -266,7 +266,7 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
         sensors = plant.reset()
         arms = plant.arm_settings() if hasattr(plant, "arm_settings") else None
         settings = controller_settings(config, policy, arms)
-        channel = SensorChannel(config, plant)
+        channel = SensorChannel(config)
         statuses: dict = {}
         thread_period = float(config["realtime.period_s"])
         settings.period_s = thread_period  # the impedance integrates over the thread's period

@@ -1,7 +1,7 @@
 """Sensor noise and injected faults between the plant and the controller (issue 6; the keys are
 ``noise.*`` and ``fault.*``, docs/reliability.md).
 
-``SensorChannel(config, plant)`` is the wire from the plant's sensors to the controller. The plant
+``SensorChannel(config)`` is the wire from the plant's sensors to the controller. The plant
 stays truthful (its own record, ``plant.measure()``, is never touched); what the controller is
 given goes through the channel:
 
@@ -72,7 +72,7 @@ class _Window:
 class SensorChannel:
     """Noise and faults on what the controller sees of one plant (see the module's doc)."""
 
-    def __init__(self, config: Mapping, plant=None):
+    def __init__(self, config: Mapping):
         self.config = config
         self.rng = np.random.default_rng([int(config["sim.seed"]), 0x6E6F15E])
         self.force_std = float(config["noise.force_std_n"])
@@ -100,7 +100,6 @@ class SensorChannel:
         self.overrun_t = config["fault.overrun_t"]
         self.overrun_extra_s = float(config["fault.overrun_extra_s"])
         self.overrun_ticks = int(config["fault.overrun_ticks"])
-        self.plant = plant
         self.applied: list[dict] = []
         self.dropped_frames = 0
         self._began: set = set()
