@@ -152,6 +152,9 @@ void bind_graph(py::module_& m) {
       .def_readwrite("detect_disturbances", &Settings::detect_disturbances)
       .def_readwrite("detection_start_delay_s", &Settings::detection_start_delay_s)
       .def_readwrite("retarget_on_disturbance", &Settings::retarget_on_disturbance)
+      .def_readwrite("hold_on_disturbance", &Settings::hold_on_disturbance)
+      .def_readwrite("hold_min_s", &Settings::hold_min_s)
+      .def_readwrite("hold_max_s", &Settings::hold_max_s)
       .def_readwrite("policy", &Settings::policy)
       .def_readwrite("max_steps", &Settings::max_steps)
       .def("validate", &Settings::validate, "Raises ValueError naming an invalid field")
@@ -369,6 +372,13 @@ void bind_graph(py::module_& m) {
       .def("flag_disturbance", &Walker::flag_disturbance, py::arg("t_s"),
            py::arg("cause") = Cause::kVision)
       .def("reset_disturbance", &Walker::reset_disturbance)
+      .def("hold", &Walker::hold, py::arg("t_s"),
+           "Stop where the reference is at t_s and wait (the plan too); False if not walking")
+      .def("release_hold", &Walker::release_hold, py::arg("t_s"),
+           "End the hold once it has lasted Settings.hold_min_s; False before (or not holding)")
+      .def_property_readonly("holding", &Walker::holding)
+      .def_property_readonly("holds", &Walker::holds, "holds begun since start()")
+      .def_property_readonly("held_s", &Walker::held_s, "time spent holding, s")
       .def_property_readonly("started", &Walker::started)
       .def_property_readonly("done", &Walker::done)
       .def_property_readonly("disturbed", &Walker::disturbed)

@@ -50,6 +50,8 @@ void bind_runtime(py::module_& m) {
                      &runtime::SensingSettings::innovation_threshold_rad)
       .def_readwrite("force_residual_threshold_n",
                      &runtime::SensingSettings::force_residual_threshold_n)
+      .def_readwrite("force_difference_threshold_n",
+                     &runtime::SensingSettings::force_difference_threshold_n)
       .def_readwrite("load_adapt_s", &runtime::SensingSettings::load_adapt_s)
       .def("validate", &runtime::SensingSettings::validate);
 
@@ -148,6 +150,7 @@ void bind_runtime(py::module_& m) {
             d["vision_age_s"] = e.vision_age_s();
             d["innovation_rad"] = e.innovation_rad();
             d["force_residual_n"] = e.force_residual_n();
+            d["force_difference_n"] = e.force_difference_n();
             d["learnt_load_n"] = Eigen::Vector2d(self.learnt_load_n(0), self.learnt_load_n(1));
             return d;
           },

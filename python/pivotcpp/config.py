@@ -140,6 +140,12 @@ SCHEMA: dict[str, Key] = {
                                      "walk starts (the hands' first squeeze)", "s", ge=0.0),
     "disturbance.force_thr_n": Key("float", "a hand-force jump between samples of at least "
                                    "this is a disturbance", "N", gt=0.0),
+    "disturbance.hold": Key("bool", "the switching controller stops where it is on the first "
+                            "detection and waits (the paper's Sec. IV-C), then runs the edge on"),
+    "disturbance.hold_min_s": Key("float", "a hold lasts at least this", "s", ge=0.0),
+    "disturbance.hold_max_s": Key("float", "a hold lasts at most this (sensing: it ends earlier "
+                                  "once the force residuals are back under half their "
+                                  "thresholds)", "s", ge=0.0),
     "disturbance.bottle_mass": Key("float", "plant: mass of a bottle set on the box's top at "
                                    "disturbance.bottle_t; 0: no bottle", "kg", ge=0.0),
     "disturbance.bottle_t": Key("float", "plant: when the bottle appears (plant time, from the "
@@ -255,6 +261,10 @@ SCHEMA: dict[str, Key] = {
     "sensing.force_residual_thr_n": Key("float", "|sum of measured minus commanded vertical "
                                         "hand forces| (filtered) from this is a disturbance "
                                         "(force)", "N", gt=0.0),
+    "sensing.force_difference_thr_n": Key("float", "|difference of the two hands' measured "
+                                          "minus commanded vertical forces| (filtered) from "
+                                          "this is a disturbance (force): a push off the hands' "
+                                          "midline that the table carries", "N", gt=0.0),
     "sensing.load_adapt_s": Key("float", "after a force detection the unexpected load is learnt "
                                 "into the hands' vertical feedforward with this time constant "
                                 "(0: off)", "s", ge=0.0),
@@ -487,6 +497,9 @@ def _cross_check(values: Mapping[str, Any]) -> None:
         (values["graph.delta_ds"] > values["graph.delta_qs"],
          f"graph.delta_ds = {_show(values['graph.delta_ds'])} must be > graph.delta_qs = "
          f"{_show(values['graph.delta_qs'])} (a disturbance hurts DS more: the paper)"),
+        (values["disturbance.hold_max_s"] >= values["disturbance.hold_min_s"],
+         f"disturbance.hold_max_s = {_show(values['disturbance.hold_max_s'])} must be >= "
+         f"disturbance.hold_min_s = {_show(values['disturbance.hold_min_s'])}"),
         (values["graph.ds_swing_s"] < values["graph.qs_swing_s"],
          f"graph.ds_swing_s = {_show(values['graph.ds_swing_s'])} must be < graph.qs_swing_s = "
          f"{_show(values['graph.qs_swing_s'])} (DS is the fast mode)"),

@@ -303,11 +303,149 @@ TEST(GraphWalk, RetargetLandsInQsAndWeightsCause) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(w.step(i).advance_m, 0.085, 1e-9);
 }
 
+TEST(GraphWalk, HoldStopsTheReferenceAndTheEdgeRunsOnFromThere) {
+  Settings s;  // the switching controller, hold_on_disturbance by default
+  ASSERT_TRUE(s.hold_on_disturbance);
+  Walker w{GaitGraph(s)};
+  w.start(0.0, kBoxStart, 0.0, WalkTarget{4, 0.0});
+  const double dt = 0.001;
+  double t = 0.0;
+  while (!w.graph().edges()[w.current_edge()].is_step) w.update(t += dt);
+  while (t - w.plan_segment(0).t_start < 0.15) w.update(t += dt);  // mid-swing, DS
+  ASSERT_EQ(w.mode(), Mode::kDs);
+  const int edge = w.current_edge();
+  const double old_end = w.plan_segment(0).t_end();
+  const Vector3d key_pose = w.plan_segment(0).euler_end;
+  const auto before = w.reference_at(t);
+  ASSERT_GT(before.euler_rate.norm(), 0.1) << "the swing is under way";
+
+  w.flag_disturbance(t, Cause::kForce);
+  ASSERT_TRUE(w.holding());
+  EXPECT_EQ(w.holds(), 1);
+  EXPECT_EQ(w.current_edge(), edge) << "the edge in progress is held, not replaced";
+  Eigen::MatrixXd X(6, 8);
+  const double t_hold = t;
+  for (; t < t_hold + 0.5; t += dt) {
+    w.update(t);
+    const auto r = w.reference_at(t);
+    ASSERT_LT((r.euler - before.euler).norm(), 1e-12);
+    ASSERT_EQ(r.omega_body.norm(), 0.0);
+    ASSERT_LT((r.box_position_world - before.box_position_world).norm(), 1e-12);
+    ASSERT_EQ(r.edge, edge);
+    w.sample_reference(t, 0.05, X);  // the whole horizon holds too
+    for (int j = 0; j < X.cols(); ++j) {
+      ASSERT_LT((X.col(j).head<3>() - before.euler).norm(), 1e-12);
+      ASSERT_EQ(X.col(j).tail<3>().norm(), 0.0);
+    }
+    if (t < t_hold + s.hold_min_s - 1e-9) {
+      ASSERT_FALSE(w.release_hold(t)) << t - t_hold;
+    }
+  }
+  ASSERT_TRUE(w.release_hold(t));
+  EXPECT_FALSE(w.holding());
+  EXPECT_NEAR(w.held_s(), t - t_hold, 1e-9);
+  // The rest of the edge: from the held pose at rest, in the time it had left, to its key pose.
+  EXPECT_EQ(w.current_edge(), edge);
+  EXPECT_NEAR(w.plan_segment(0).t_end(), old_end + (t - t_hold), 1e-9);
+  EXPECT_LT((w.plan_segment(0).euler_end - key_pose).norm(), 1e-12);
+  double max_de = 0.0;
+  auto prev = w.reference_at(t);
+  EXPECT_LT((prev.euler - before.euler).norm(), 1e-12) << "no jump at the release";
+  for (t += dt; !w.done() && t < 60.0; t += dt) {
+    w.update(t);
+    const auto r = w.reference_at(t);
+    max_de = std::max(max_de, (r.euler - prev.euler).cwiseAbs().maxCoeff());
+    prev = r;
+  }
+  ASSERT_TRUE(w.done());
+  EXPECT_LT(max_de, 2e-3);  // per ms: continuous
+  ASSERT_EQ(w.num_steps(), 4);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(w.step(i).advance_m, 0.085, 1e-9) << i;
+  EXPECT_EQ(w.step(0).mode, Mode::kDs);
+  for (int i = 1; i < 4; ++i) EXPECT_EQ(w.step(i).mode, Mode::kQs) << "then QS: " << i;
+}
+
+TEST(GraphWalk, HoldEndsByItselfAndOnlyTheSwitchingControllerHolds) {
+  Settings s;
+  s.hold_min_s = 0.2;
+  s.hold_max_s = 0.7;
+  {  // nobody releases: the hold ends at hold_max_s
+    Walker w{GaitGraph(s)};
+    w.start(0.0, kBoxStart, 0.0, WalkTarget{2, 0.0});
+    double t = 0.0;
+    while (!w.graph().edges()[w.current_edge()].is_step) w.update(t += 0.01);
+    w.flag_disturbance(t, Cause::kVision);
+    const double t_hold = t;
+    ASSERT_TRUE(w.holding());
+    while (w.holding() && t < t_hold + 5.0) w.update(t += 0.01);
+    EXPECT_NEAR(t - t_hold, 0.7, 0.01 + 1e-9);
+    EXPECT_NEAR(w.held_s(), 0.7, 1e-9);
+    // J_dst is latched: later detections re-plan nothing and do not hold (a heavy load keeps
+    // firing the detectors; the walk is already in the stable mode).
+    w.update(t + 0.1);
+    w.flag_disturbance(t + 0.1, Cause::kForce);
+    EXPECT_FALSE(w.holding());
+    // reset_disturbance() re-arms it; a detection during that hold restarts its minimum only.
+    t += 0.2;
+    w.update(t);
+    w.reset_disturbance();
+    w.flag_disturbance(t, Cause::kForce);
+    ASSERT_TRUE(w.holding());
+    w.update(t + 0.15);
+    w.flag_disturbance(t + 0.15, Cause::kForce);
+    EXPECT_FALSE(w.release_hold(t + 0.25)) << "the minimum restarted at the second detection";
+    EXPECT_TRUE(w.release_hold(t + 0.36));
+    EXPECT_EQ(w.holds(), 2);
+    EXPECT_NEAR(w.held_s(), 0.7 + 0.36, 1e-9);
+  }
+  {  // near the end of an edge: the hold begins at the node, where the box is at rest
+    Walker w{GaitGraph(s)};
+    w.start(0.0, kBoxStart, 0.0, WalkTarget{2, 0.0});
+    double t = 0.0;
+    while (!w.graph().edges()[w.current_edge()].is_step) w.update(t += 0.01);
+    const int edge = w.current_edge();
+    const double end = w.plan_segment(0).t_end();
+    const Vector3d key_pose = w.plan_segment(0).euler_end;
+    while (t < end - 0.05) w.update(t += 0.01);
+    w.flag_disturbance(t, Cause::kForce);
+    EXPECT_FALSE(w.holding()) << "the edge finishes first";
+    while (w.current_edge() == edge) w.update(t += 0.01);
+    ASSERT_TRUE(w.holding());
+    const auto r = w.reference_at(t + 0.1);
+    EXPECT_LT((r.euler - key_pose).norm(), 1e-12);
+    EXPECT_EQ(r.omega_body.norm(), 0.0);
+  }
+  const auto holds_after_flag = [](Settings cfg, Cause cause) {
+    Walker w{GaitGraph(cfg)};
+    w.start(0.0, kBoxStart, 0.0, WalkTarget{2, 0.0});
+    double t = 0.0;
+    while (!w.graph().edges()[w.current_edge()].is_step) w.update(t += 0.01);
+    w.flag_disturbance(t, cause);
+    EXPECT_TRUE(w.disturbed());
+    return w.holding();
+  };
+  EXPECT_TRUE(holds_after_flag(s, Cause::kForce));
+  EXPECT_FALSE(holds_after_flag(s, Cause::kSolver)) << "a failing QP slows down, no hold";
+  Settings ds = s;
+  ds.policy = pivot::graph::Policy::kDsOnly;
+  EXPECT_FALSE(holds_after_flag(ds, Cause::kForce)) << "DS only walks on";
+  Settings off = s;
+  off.hold_on_disturbance = false;
+  EXPECT_FALSE(holds_after_flag(off, Cause::kForce));
+  // Not walking: nothing to hold.
+  Walker idle{GaitGraph(s)};
+  EXPECT_FALSE(idle.hold(0.0));
+  Settings bad = s;
+  bad.hold_max_s = 0.1;
+  EXPECT_NE(throw_message([&] { bad.validate(); }).find("hold_max_s"), std::string::npos);
+}
+
 // ---- the reference ------------------------------------------------------------------------
 TEST(GraphReference, ContinuousAcrossEdgesNodesAndRetarget) {
   Settings s;
   s.policy = pivot::graph::Policy::kGraph;
   s.retarget_on_disturbance = true;
+  s.hold_on_disturbance = false;  // a hold stops the reference on purpose (HoldStops...)
   Walker w{GaitGraph(s)};
   w.start(0.0, kBoxStart, 0.2, WalkTarget{5, 0.0});
   const double dt = 1e-4;
@@ -459,6 +597,7 @@ TEST(GraphRealtime, UpdateAndSamplingAllocateNothing) {
   EXPECT_TRUE(w.done());
   EXPECT_GT(ok, 100);
   EXPECT_TRUE(w.disturbed());
+  EXPECT_GE(w.holds(), 1) << "the hold (and its end) ran in the guarded loop";
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 """Sensing mode in closed loop (issue 5): the controller walks the box from the cameras' AprilTag
 estimate, the hands' kinematics and the wrist forces only — never the plant's ground truth —
-and sees a bottle (force) and a push (vision), measured in the plant.
+and sees a bottle (force), a push (vision) and a push the table carries (the difference of the
+hands' force residuals; the switching controller stops and waits it out), measured in the plant.
 """
 
 from __future__ import annotations
@@ -70,7 +71,10 @@ def test_without_learning_the_heavy_bottle_drags_the_box():
 
 
 def test_a_push_is_seen_by_the_cameras():
-    cfg = load_config(None, ["walk.steps=2"], overlays=("exp3",))
+    """exp3's push with the hands' force difference turned off: the cameras alone see it (the
+    paper's Experiment 3), the graph stops, re-plans and walks on to the target."""
+    cfg = load_config(None, ["walk.steps=2", "sensing.force_difference_thr_n=1000"],
+                      overlays=("exp3",))
     run = driver.run_walk(cfg, "hands", "exp3", "graph")
     assert run.success, run.failure
     (push,) = run.disturbances
@@ -78,4 +82,55 @@ def test_a_push_is_seen_by_the_cameras():
     assert push.detected_t - push.t < 0.15
     assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
         ("DS", "QS", "vision")]
+    assert run.holds is not None and run.holds["count"] == 1
     assert run.final_position_error_m < 0.02
+
+
+def test_exp3s_push_is_felt_by_the_hands_before_the_cameras_see_it():
+    """The same push with every detector: the pitch in the grip loads the hands unevenly, and the
+    force difference crosses its threshold 20 ms after the push begins, a camera frame earlier
+    than the vision detection above."""
+    cfg = load_config(None, ["walk.steps=2"], overlays=("exp3",))
+    run = driver.run_walk(cfg, "hands", "exp3", "graph")
+    assert run.success, run.failure
+    (push,) = run.disturbances
+    assert push.detected_t is not None and push.detected_t - push.t < 0.05
+    assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
+        ("DS", "QS", "force")]
+    assert run.final_position_error_m < 0.02
+
+
+# A push the table carries: down on the top's hind edge during the second step's swing, 17 N and
+# 11 deg off vertical (trial 21 of `pivotcpp sweep --seed 1`, without its noise and scales). It
+# turns the box by less than the vision threshold and hardly changes what the hands carry in sum,
+# but it presses the swinging foot onto the table.
+PUSH_ON_THE_SWING = ["walk.steps=2", "disturbance.push_force=17.0",
+                     "disturbance.push_direction=[-0.087, -0.175, -0.981]",
+                     "disturbance.push_t=1.36"]
+
+
+def test_a_push_the_table_carries_is_felt_between_the_hands_and_waited_out():
+    cfg = load_config(None, PUSH_ON_THE_SWING, overlays=("exp3",))
+    run = driver.run_walk(cfg, "hands", "graph", "graph")
+    assert run.success, run.failure
+    (push,) = run.disturbances
+    assert push.detected_t is not None and push.detected_t - push.t < 0.05
+    assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
+        ("DS", "QS", "force")]
+    assert run.holds is not None and run.holds["count"] == 1
+    assert cfg["disturbance.hold_min_s"] <= run.holds["held_s"] <= cfg["disturbance.hold_max_s"]
+    assert run.to_json()["holds"] == {"count": 1, "held_s": run.holds["held_s"]}
+
+
+@pytest.mark.parametrize("extra, policy", [
+    (["disturbance.hold=false"], "graph"),  # seen, re-planned, but the swing goes on
+    (["sensing.force_difference_thr_n=1000"], "graph"),  # not seen at all
+    ([], "ds"),  # DS only: seen, walks on
+], ids=["no-hold", "no-difference-detector", "ds-only"])
+def test_without_the_difference_detector_or_the_hold_the_pushed_foot_drags(extra, policy):
+    cfg = load_config(None, PUSH_ON_THE_SWING + extra, overlays=("exp3",))
+    run = driver.run_walk(cfg, "hands", policy, policy)
+    assert not run.success and "dragged" in run.failure, run.failure
+    assert run.holds is None
+    (push,) = run.disturbances
+    assert (push.detected_t is None) == ("sensing.force_difference_thr_n=1000" in extra)

@@ -154,6 +154,12 @@ void Settings::validate() const {
   }
   require_positive("force_jump_threshold_n", force_jump_threshold_n);
   require_non_negative("detection_start_delay_s", detection_start_delay_s);
+  require_non_negative("hold_min_s", hold_min_s);
+  if (!(std::isfinite(hold_max_s) && hold_max_s >= hold_min_s)) {
+    std::ostringstream s;
+    s << ">= hold_min_s = " << hold_min_s << " (s)";
+    fail_setting("hold_max_s", hold_max_s, s.str().c_str());
+  }
   if (max_steps < 1 || max_steps > 100000) fail_setting("max_steps", max_steps, "1..100000");
 }
 

@@ -152,6 +152,9 @@ void Walker::start(double t0_s, const Eigen::Vector3d& box_position_world, doubl
   weights_ = settings().weights;
   detector_.reset();
   detecting_prev_ = false;
+  holding_ = hold_at_node_ = false;
+  holds_ = 0;
+  held_s_ = 0.0;
   num_steps_ = num_switches_ = num_disturbances_ = 0;
   target_steps_ = steps;
   steps_started_ = 0;
@@ -317,6 +320,10 @@ void Walker::arrive(double /*t_arrival*/) noexcept {
     return;
   }
   begin_edge(plan_[0]);
+  if (hold_at_node_) {
+    hold_at_node_ = false;
+    hold(c.t_end());
+  }
 }
 
 void Walker::retarget(double t) noexcept {
@@ -354,22 +361,95 @@ void Walker::on_detection(double t, Cause cause) noexcept {
   if (num_disturbances_ < static_cast<int>(disturbances_.size())) {
     disturbances_[num_disturbances_++] = DisturbanceEvent{t, cause};
   }
-  if (disturbed_) return;  // J_dst is latched: the costs do not change again
-  disturbed_ = true;
-  disturbance_cause_ = cause;
-  pending_cause_ = cause;
-  // A failing solver does not re-aim the swing in progress (a new manoeuvre on stale forces):
-  // the re-plan takes effect at the next node.
-  if (settings().retarget_on_disturbance && cause != Cause::kSolver) {
-    retarget(t);
-  } else {
-    replan_tail();
+  const bool first = !disturbed_;
+  if (first) {  // J_dst is latched: the costs change once
+    disturbed_ = true;
+    disturbance_cause_ = cause;
+    pending_cause_ = cause;
+    // A failing solver does not re-aim the swing in progress (a new manoeuvre on stale forces):
+    // the re-plan takes effect at the next node.
+    if (settings().retarget_on_disturbance && cause != Cause::kSolver) {
+      retarget(t);
+    } else {
+      replan_tail();
+    }
   }
+  // Stop and wait (Sec. IV-C), after the re-plan so that the edge held is the one chosen: on
+  // the detection that latches J_dst (or during its hold). Later ones find the walk in the
+  // stable mode, and a heavy load keeps firing the detectors (a bottle's share moves between
+  // the hands at each change of support foot): holding on each would be a stop-and-go.
+  // reset_disturbance() re-arms it. A failing solver slows down through the re-plan alone.
+  if (settings().hold_on_disturbance && settings().policy == Policy::kGraph &&
+      cause != Cause::kSolver && (first || holding_)) {
+    hold(t);
+  }
+}
+
+bool Walker::hold(double t_s) noexcept {
+  if (!started_ || done_ || no_path_ || plan_size_ == 0 || !std::isfinite(t_s)) return false;
+  if (holding_) {
+    follow_hold(t_s);
+    hold_min_until_ = std::max(hold_min_until_, t_s + settings().hold_min_s);
+    return true;
+  }
+  Segment& c = plan_[0];
+  const double old_end = c.t_end();
+  const double from = std::max(t_s, c.t_start);
+  // Near the end of the edge the box is nearly at its key pose (at rest there): stopping it
+  // now and starting the last bit again would only add a jolt. The hold begins at the node.
+  if (old_end - from < kHoldAtNodeS) {
+    hold_at_node_ = true;
+    return true;
+  }
+  // The edge in progress is cut at t_s: the reference stops there at once (a push presses a
+  // foot onto the table while the swing goes on: every millimetre of braking is drag), and the
+  // rest of the edge starts from that pose, at rest.
+  Eigen::Vector3d euler, rate, accel;
+  c.evaluate(from, euler, rate, accel);
+  c.euler_start = euler;
+  c.rate_start.setZero();
+  c.accel_start.setZero();
+  c.duration_s = std::max(old_end - from, kMinResumeS);
+  c.t_start = t_s;
+  const double shift = c.t_end() - old_end;
+  for (int i = 1; i < plan_size_; ++i) plan_[i].t_start += shift;
+  holding_ = true;
+  ++holds_;
+  hold_start_ = hold_clock_ = t_s;
+  hold_min_until_ = t_s + settings().hold_min_s;
+  hold_max_until_ = t_s + settings().hold_max_s;
+  return true;
+}
+
+bool Walker::release_hold(double t_s) noexcept {
+  if (!holding_ || !std::isfinite(t_s) || t_s < hold_min_until_) return false;
+  end_hold(t_s);
+  return true;
+}
+
+void Walker::follow_hold(double t) noexcept {
+  const double dt = t - hold_clock_;
+  if (!(dt > 0.0)) return;
+  for (int i = 0; i < plan_size_; ++i) plan_[i].t_start += dt;
+  hold_clock_ = t;
+}
+
+void Walker::end_hold(double t) noexcept {
+  follow_hold(t);
+  held_s_ += hold_clock_ - hold_start_;
+  holding_ = false;
 }
 
 Status Walker::update(double t_s) noexcept {
   if (!started_) return Status::kNotStarted;
   if (!std::isfinite(t_s)) return Status::kBadInput;
+  if (holding_) {
+    if (t_s >= hold_max_until_) {
+      end_hold(hold_max_until_);  // the plan waited until then and runs on from there
+    } else {
+      follow_hold(t_s);
+    }
+  }
   while (!done_ && !no_path_ && plan_size_ > 0 && t_s >= plan_[0].t_end()) {
     arrive(plan_[0].t_end());
   }
@@ -409,6 +489,10 @@ void Walker::fill_sample(const Segment& seg, double t, ReferenceSample& out) con
 ReferenceSample Walker::reference_at(double t_s) const noexcept {
   if (!started_ || done_ || no_path_ || plan_size_ == 0) return rest_;
   ReferenceSample out;
+  if (holding_) {  // the held pose, at rest, over the whole horizon
+    fill_sample(plan_[0], plan_[0].t_start, out);
+    return out;
+  }
   for (int i = 0; i < plan_size_; ++i) {
     if (t_s < plan_[i].t_end() || i == plan_size_ - 1) {
       fill_sample(plan_[i], t_s, out);
@@ -450,6 +534,7 @@ void Walker::flag_disturbance(double t_s, Cause cause) noexcept {
 void Walker::postpone(double dt_s) noexcept {
   if (!started_ || done_ || !std::isfinite(dt_s) || dt_s <= 0.0) return;
   for (int i = 0; i < plan_size_; ++i) plan_[i].t_start += dt_s;
+  if (holding_) hold_clock_ += dt_s;  // the hold already made the plan wait that long
   // The sample before the gap is no baseline for a jump: the first one after it only primes.
   detector_.reset();
   detecting_prev_ = false;

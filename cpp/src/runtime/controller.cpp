@@ -70,6 +70,9 @@ void SensingSettings::validate() const {
   check(std::isfinite(force_residual_threshold_n) && force_residual_threshold_n > 0.0,
         "force_residual_threshold_n must be > 0, got " +
             std::to_string(force_residual_threshold_n));
+  check(std::isfinite(force_difference_threshold_n) && force_difference_threshold_n > 0.0,
+        "force_difference_threshold_n must be > 0, got " +
+            std::to_string(force_difference_threshold_n));
 }
 
 void ArmSettings::validate() const {
@@ -334,6 +337,17 @@ TickStatus Controller::tick(const Sensors& s, Command& command) noexcept {
   } else {
     walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
   }
+  // A hold (the switching controller's stop on a detection) ends once the evidence has died
+  // down: in sensing mode both force residuals back under half their thresholds (a learnt load
+  // brings them there); with the plant's state the walker's detector has no lasting evidence.
+  if (walker_.holding()) {
+    const SensingSettings& d = settings_.sensing;
+    const bool quiet =
+        !sensing() ||
+        (std::abs(estimator_.force_residual_n()) < 0.5 * d.force_residual_threshold_n &&
+         std::abs(estimator_.force_difference_n()) < 0.5 * d.force_difference_threshold_n);
+    if (quiet) walker_.release_hold(s.t_s);
+  }
   t_prev_ = s.t_s;
   const graph::ReferenceSample ref = walker_.reference_at(s.t_s);
   walker_.sample_reference(s.t_s, settings_.mpc.period_s, x_ref_);
@@ -488,7 +502,8 @@ void Controller::detect(double t_s) noexcept {
     vision_detecting_ = hit;
   }
   const bool force_hit =
-      armed && std::abs(estimator_.force_residual_n()) >= d.force_residual_threshold_n;
+      armed && (std::abs(estimator_.force_residual_n()) >= d.force_residual_threshold_n ||
+                std::abs(estimator_.force_difference_n()) >= d.force_difference_threshold_n);
   if (force_hit && !force_detecting_) {
     walker_.flag_disturbance(t_s, graph::Cause::kForce);
     load_changed_ = true;

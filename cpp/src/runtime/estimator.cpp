@@ -104,6 +104,7 @@ bool StateEstimator::start(double t_s, const VisionSample& vision,
   omega_.setZero();
   innovation_rad_ = 0.0;
   force_residual_ = 0.0;
+  force_difference_ = 0.0;
   vision_fresh_ = true;
   new_vision_ = false;
   vision_age_s_ = 0.0;
@@ -162,10 +163,11 @@ bool StateEstimator::update(double t_s, const VisionSample& vision,
     const Eigen::Vector3d raw = log_rotation(R_next * R_.transpose()) / dt;
     const double a = settings_.omega_filter_s > 0.0 ? dt / (settings_.omega_filter_s + dt) : 1.0;
     omega_ += a * (raw - omega_);
-    const double residual = hand_force[0].z() + hand_force[1].z() - commanded_force[0].z() -
-                            commanded_force[1].z();
+    const double r1 = hand_force[0].z() - commanded_force[0].z();
+    const double r2 = hand_force[1].z() - commanded_force[1].z();
     const double b = settings_.force_filter_s > 0.0 ? dt / (settings_.force_filter_s + dt) : 1.0;
-    force_residual_ += b * (residual - force_residual_);
+    force_residual_ += b * (r1 + r2 - force_residual_);
+    force_difference_ += b * (r1 - r2 - force_difference_);
   }
   R_ = R_next;
 

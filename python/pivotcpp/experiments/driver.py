@@ -105,6 +105,9 @@ def controller_settings(config: Mapping, policy: str | None = None, arms=None):
     g.euler_jump_threshold_rad = np.array([thr, thr, thr])
     g.force_jump_threshold_n = float(config["disturbance.force_thr_n"])
     g.detection_start_delay_s = float(config["disturbance.start_delay_s"])
+    g.hold_on_disturbance = bool(config["disturbance.hold"])
+    g.hold_min_s = float(config["disturbance.hold_min_s"])
+    g.hold_max_s = float(config["disturbance.hold_max_s"])
     g.policy = _POLICIES[policy]
     s.validate()
     return s
@@ -492,4 +495,6 @@ def _measure(config, name, policy, walker, series, final, t0, t_done, timeout,
         disturbances=_disturbances(applied, walker, t0),
         t=t, euler_deg=np.degrees(euler), euler_ref_deg=np.degrees(np.asarray(series.euler_ref)),
         box_position=np.asarray(series.position), hand_force=np.asarray(series.force),
-        footprints=footprints)
+        footprints=footprints,
+        holds=({"count": int(walker.holds), "held_s": float(walker.held_s)}
+               if walker.holds else None))

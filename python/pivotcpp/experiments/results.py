@@ -147,6 +147,9 @@ class RunRecord:
     # Runs with noise or injected faults (noise.*, fault.*), or whose controller met a fault:
     # what was injected and how the controller answered (docs/results-format.md).
     faults: dict[str, Any] | None = None
+    # Runs whose switching controller stopped and waited on a detection
+    # (disturbance.hold): {"count": holds, "held_s": time held, s}.
+    holds: dict[str, Any] | None = None
 
     def __post_init__(self):
         self.t = np.asarray(self.t, float).reshape(-1)
@@ -181,6 +184,8 @@ class RunRecord:
                 k: (int(v) if k in _SENSING_COUNTS else float(v))
                 for k, v in self.sensing.items()}}),
             **({} if self.faults is None else {"faults": self.faults}),
+            **({} if self.holds is None else {"holds": {
+                "count": int(self.holds["count"]), "held_s": float(self.holds["held_s"])}}),
         }
 
     def series(self) -> dict[str, np.ndarray]:
@@ -364,9 +369,13 @@ def _validate_faults(f: Any, p: str) -> None:
 
 
 def _validate_run(run: Any, p: str) -> None:
-    _keys(run, p, _RUN_KEYS, ("realtime", "sensing", "faults"))
+    _keys(run, p, _RUN_KEYS, ("realtime", "sensing", "faults", "holds"))
     if "faults" in run:
         _validate_faults(run["faults"], f"{p}.faults")
+    if "holds" in run:
+        _keys(run["holds"], f"{p}.holds", ("count", "held_s"))
+        _count(run["holds"]["count"], f"{p}.holds.count")
+        _num(run["holds"]["held_s"], f"{p}.holds.held_s", ge=0.0)
     if "sensing" in run:
         _keys(run["sensing"], f"{p}.sensing", _SENSING_COUNTS + _SENSING_NUMBERS)
         for key in _SENSING_COUNTS:

@@ -35,6 +35,7 @@ def apply_sensing_settings(settings, config: Mapping) -> None:
     s.force_filter_s = float(config["sensing.force_filter_s"])
     s.innovation_threshold_rad = float(np.radians(config["sensing.innovation_thr_deg"]))
     s.force_residual_threshold_n = float(config["sensing.force_residual_thr_n"])
+    s.force_difference_threshold_n = float(config["sensing.force_difference_thr_n"])
     s.load_adapt_s = float(config["sensing.load_adapt_s"])
     settings.sensing = s
 

@@ -163,6 +163,8 @@ def _outcome(run, wall_s: float) -> dict[str, Any]:
             "disturbance_t": run.disturbances[0].t if run.disturbances else None,
             "detected_t": float(detected[0]) if detected else None,
             "mode_switches": [m.to_json() for m in run.mode_switches],
+            "holds": int(run.holds["count"]) if run.holds else 0,
+            "held_s": float(run.holds["held_s"]) if run.holds else 0.0,
             "wall_s": wall_s}
 
 

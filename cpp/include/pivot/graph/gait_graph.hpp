@@ -98,6 +98,14 @@ struct Settings {
   /// dragged or slipped far more often than the same swing landed in DS (4/32 against 19/28
   /// successes of the swing-detected trials); detections during a lift are unaffected.
   bool retarget_on_disturbance = false;
+  /// The paper's "the robot will stop its motion and wait" (Sec. IV-C): on the detection that
+  /// latches J_dst (not Cause::kSolver) the switching controller (Policy::kGraph) holds the reference where it is,
+  /// at rest, for at least hold_min_s, until Walker::release_hold and at most hold_max_s; then
+  /// the edge in progress runs on from there (Walker::hold). A push is then met by hands that
+  /// stand still instead of sweeping a foot it pressed onto the table across it.
+  bool hold_on_disturbance = true;
+  double hold_min_s = 0.3;
+  double hold_max_s = 1.5;
 
   Policy policy = Policy::kGraph;
   int max_steps = 64;  ///< capacity of the step / event logs (preallocated)

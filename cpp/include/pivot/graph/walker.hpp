@@ -153,11 +153,33 @@ class Walker {
   /// blind stretch, so the walk resumes where its hands stopped instead of jumping ahead. The
   /// disturbance check restarts from the next sample (a jump across the gap is not one).
   void postpone(double dt_s) noexcept;
+  /// Stops the walk where it is: from t_s the reference holds the pose it had at t_s, at rest
+  /// (at once: braking would carry a foot the push pressed onto the table further), and the
+  /// plan waits (node arrivals too). When the hold ends (release_hold, or
+  /// Settings::hold_max_s after it began), the edge in progress runs on from that pose, at rest,
+  /// to its key pose in the time it had left (at least kMinResumeS), and the plan follows. With
+  /// less than kHoldAtNodeS of the edge left, the hold begins at its node instead (the key pose,
+  /// at rest), before the next edge. A hold during a hold restarts its minimum (hold_min_s), not its maximum. The switching
+  /// controller holds on the detection that latches J_dst (Settings::hold_on_disturbance).
+  /// Returns false (nothing changed) when not walking or t_s is not finite.
+  /// Allocates nothing.
+  bool hold(double t_s) noexcept;
+  /// Ends the hold at t_s if it has lasted Settings::hold_min_s; false otherwise (or when not
+  /// holding). The controller calls it once its evidence of the disturbance has died down.
+  bool release_hold(double t_s) noexcept;
+  /// Shortest time the rest of an edge takes after a hold, s.
+  static constexpr double kMinResumeS = 0.2;
+  /// With less than this left of the edge in progress, a hold begins at its node, s.
+  static constexpr double kHoldAtNodeS = 0.1;
 
   // --- state ---
   bool started() const noexcept { return started_; }
   bool done() const noexcept { return done_; }
   bool disturbed() const noexcept { return disturbed_; }
+  bool holding() const noexcept { return holding_; }
+  /// Holds begun since start(), and the time spent holding (the one under way included), s.
+  int holds() const noexcept { return holds_; }
+  double held_s() const noexcept { return held_s_ + (holding_ ? hold_clock_ - hold_start_ : 0.0); }
   Cause disturbance_cause() const noexcept { return disturbance_cause_; }
   const CostWeights& cost_weights() const noexcept { return weights_; }
   int target_steps() const noexcept { return target_steps_; }
@@ -212,6 +234,8 @@ class Walker {
   void begin_edge(const Segment& seg) noexcept;  // logs steps and mode switches
   void on_detection(double t, Cause cause) noexcept;
   void retarget(double t) noexcept;
+  void follow_hold(double t) noexcept;  // shifts the plan so that it waits until t
+  void end_hold(double t) noexcept;
   Eigen::Vector3d pivot_body(int vertex) const noexcept;
   void fill_sample(const Segment& seg, double t, ReferenceSample& out) const noexcept;
 
@@ -242,6 +266,12 @@ class Walker {
   int open_step_ = -1;  // index into steps_ of the step edge in progress
   int replans_ = 0, decisions_ = 0;
   ReferenceSample rest_{};  // the final rest pose (held when done)
+  bool holding_ = false;
+  double hold_start_ = 0.0, hold_clock_ = 0.0;  // when the hold began; the plan waits until
+  double hold_min_until_ = 0.0, hold_max_until_ = 0.0;
+  bool hold_at_node_ = false;  // a hold asked for near the end of an edge begins at its node
+  int holds_ = 0;
+  double held_s_ = 0.0;  // holds that have ended
 };
 
 }  // namespace pivot::graph

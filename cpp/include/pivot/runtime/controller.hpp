@@ -125,8 +125,12 @@ const char* to_string(StateSource source) noexcept;  ///< "plant", "sensing"
 ///   vision  at a new camera sample, the rotation the hands do not explain ≥ innovation
 ///           threshold (a push turning the box in the grip or about the hands' line);
 ///   force   |Σ f_z measured − Σ f_z commanded| (low-passed) ≥ force threshold (a load the
-///           model does not know, e.g. a bottle).
-/// Both only after graph.detection_start_delay_s; onsets only.
+///           model does not know, e.g. a bottle), or the two hands' residuals differ by the
+///           difference threshold (a push or load off the hands' midline, e.g. down on the
+///           hind edge: the table carries it, so the sum hardly changes).
+/// Both only after graph.detection_start_delay_s; onsets only. The switching controller then
+/// holds (graph::Settings::hold_on_disturbance) until both force residuals are back under half
+/// their thresholds.
 struct SensingSettings {
   StateSource source = StateSource::kPlant;
   double vision_max_age_s = 0.25;
@@ -134,6 +138,7 @@ struct SensingSettings {
   double force_filter_s = 0.05;
   double innovation_threshold_rad = 0.035;
   double force_residual_threshold_n = 5.0;
+  double force_difference_threshold_n = 4.5;
   /// After a force detection, the unexpected load is learnt into each hand's vertical
   /// feedforward: load_i += (f_i,z measured − f_i,z commanded) · dt / load_adapt_s (0: off). The
   /// hands then carry it without sagging into their compliance, each its own share (a load off

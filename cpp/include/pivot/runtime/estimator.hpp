@@ -70,6 +70,11 @@ class StateEstimator {
   double innovation_rad() const noexcept { return innovation_rad_; }
   /// Low-passed Σ f_z measured − commanded, N.
   double force_residual_n() const noexcept { return force_residual_; }
+  /// Low-passed difference of the two hands' vertical residuals, (f_1,z measured − commanded) −
+  /// (f_2,z measured − commanded), N: a load or push away from the hands' midline (e.g. down on
+  /// the hind edge, which the table carries and the sum does not see) loads one hand and
+  /// unloads the other.
+  double force_difference_n() const noexcept { return force_difference_; }
 
  private:
   static constexpr int kHistory = 512;  // hand orientations of the last ticks (≥ 0.5 s @ 1 kHz)
@@ -95,6 +100,7 @@ class StateEstimator {
   double vision_age_s_ = 0.0;
   double innovation_rad_ = 0.0;
   double force_residual_ = 0.0;
+  double force_difference_ = 0.0;
   bool vision_fresh_ = false;
   bool new_vision_ = false;
   bool started_ = false;
