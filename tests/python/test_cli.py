@@ -98,6 +98,8 @@ def test_bench_tick_writes_the_parts(tmp_path):
     assert set(doc["parts_us"]) == {"graph", "mpc", "impedance", "ik"}
     tick = doc["tick_us"]
     assert 0 < tick["p50"] <= tick["p99"] <= tick["max"]
-    assert doc["parts_us"]["ik"]["max"] < 2.0  # the hands plant has no arms: two clock reads
+    # The hands plant has no arms: the IK part is two clock reads. Its p50, not its max (one
+    # preemption on a shared machine made the max 18.7 us in CI), against the whole tick's.
+    assert doc["parts_us"]["ik"]["p50"] < 0.1 * tick["p50"]
     assert doc["parts_us"]["mpc"]["p50"] > doc["parts_us"]["impedance"]["p50"]
     assert doc["ticks"] > 500 and "Target tick p99" in proc.stdout
