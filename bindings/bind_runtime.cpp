@@ -57,6 +57,7 @@ void bind_runtime(py::module_& m) {
       .def_readwrite("force_difference_threshold_n",
                      &runtime::SensingSettings::force_difference_threshold_n)
       .def_readwrite("load_adapt_s", &runtime::SensingSettings::load_adapt_s)
+      .def_readwrite("contact_track_s", &runtime::SensingSettings::contact_track_s)
       .def("validate", &runtime::SensingSettings::validate);
 
   py::class_<ArmSettings>(m, "ArmSettings",
@@ -157,6 +158,10 @@ void bind_runtime(py::module_& m) {
             d["force_residual_n"] = e.force_residual_n();
             d["force_difference_n"] = e.force_difference_n();
             d["learnt_load_n"] = Eigen::Vector2d(self.learnt_load_n(0), self.learnt_load_n(1));
+            Eigen::Matrix<double, 2, 3, Eigen::RowMajor> contacts;
+            contacts.row(0) = self.contact(0).point_body.transpose();
+            contacts.row(1) = self.contact(1).point_body.transpose();
+            d["contact_points_body"] = contacts;
             return d;
           },
           "The box state the last tick used (plant or estimate) and the estimator's evidence")

@@ -300,6 +300,11 @@ SCHEMA: dict[str, Key] = {
     "sensing.load_adapt_s": Key("float", "after a force detection the unexpected load is learnt "
                                 "into the hands' vertical feedforward with this time constant "
                                 "(0: off)", "s", ge=0.0),
+    "sensing.contact_track_s": Key("float", "where each ball touches its face is re-estimated at "
+                                   "every camera sample (box orientation from the estimate, "
+                                   "position from the edge's pivot) and low-passed with this "
+                                   "time constant (0: off, the nominal contact points)", "s",
+                                   ge=0.0),
     "realtime.period_s": Key("float", "--realtime: the controller thread's period (the plant "
                              "still steps every sim.control_period_s)", "s", gt=0.0, le=0.1),
     # issue 6: what the wire between plant and controller does (pivotcpp.experiments.faults)

@@ -11,6 +11,7 @@
 #include <limits>
 #include <string>
 
+#include "pivot/model/polyhedron.hpp"
 #include "pivot/model/rotation.hpp"
 #include "pivot/runtime/controller.hpp"
 #include "pivot/runtime/estimator.hpp"
@@ -519,3 +520,56 @@ TEST(ControllerSensing, AForceDifferenceFlagsAndHoldsUntilQuiet) {
 }
 
 }  // namespace
+
+// A push that turns the box in the grip slides a ball along its face (exp3: 9.8 mm). The box's
+// position then follows from the edge's pivot, which stands on the table, and its orientation
+// from the cameras: the controller re-estimates where each ball touches, and the estimate of the
+// box's position comes out right. Off (contact_track_s = 0) the nominal points stay, and the
+// position estimate is off by half the slide.
+TEST(ControllerSensing, AContactPointFollowsABallThatSlidAlongItsFace) {
+  for (const double tau : {0.05, 0.0}) {  // 0.05 s: converged within the first edge (the lift)
+    ControllerSettings s = sensing_settings();
+    s.sensing.contact_track_s = tau;
+    Controller c(s);
+    c.start(sensing_sensors(s, 0.0), pivot::graph::WalkTarget{});
+    const pivot::model::RigidBody body = pivot::model::RigidBody::make_solid_box(
+        s.box_size_m.x(), s.box_size_m.y(), s.box_size_m.z(), s.box_mass_kg);
+    const Vector3d pivot_body = body.shape().vertices()[c.walker().pivot_vertex()];
+    const Vector3d pivot_world = c.box_position() + pivot_body;  // flat, yaw 0 at the start
+    const Vector3d nominal[2] = {c.contact(0).point_body, c.contact(1).point_body};
+    const Vector3d slide(0.0, 0.0, 0.008);  // hand 1's ball, 8 mm up its face
+    pivot::runtime::Command command;
+    Vector3d box = c.box_position();
+    for (int k = 1; k <= 35; ++k) {
+      ASSERT_EQ(c.walker().current_edge(), 0) << "still lifting the box onto its pivot";
+      Sensors in = sensing_sensors(s, 0.01 * k);
+      // The box where the plan has it, about the pivot; the balls where they touch it.
+      const Matrix3d R = pivot::model::rotation_from_euler(command.euler_reference);
+      if (k > 1) box = pivot_world - R * pivot_body;
+      in.vision.quaternion = xyzw(R);
+      for (int i = 0; i < 2; ++i) {
+        const Vector3d& n = c.contact(i).inward_normal_body;
+        // The ball slides once the edge is under way (its pivot latched from a true estimate).
+        const Vector3d touch = nominal[i] + (i == 1 && k > 5 ? slide : Vector3d::Zero());
+        in.hand_position[i] = box + R * touch - s.ball_radius_m * (R * n);
+        in.hand_force[i].z() = command.hand[i].force.z();
+      }
+      ASSERT_EQ(c.tick(in, command), pivot::runtime::TickStatus::kOk);
+    }
+    const double moved0 = (c.contact(0).point_body - nominal[0]).norm();
+    const double off1 = (c.contact(1).point_body - (nominal[1] + slide)).norm();
+    const double position_error = (c.box_position() - box).norm();
+    if (tau > 0.0) {
+      EXPECT_LT(moved0, 2e-4) << "hand 0's ball did not move on its face";
+      EXPECT_LT(off1, 2e-4) << "hand 1's contact point follows the slide (e^-6 of 8 mm left)";
+      EXPECT_LT(position_error, 2e-4);
+      EXPECT_LT(std::abs((c.contact(1).point_body - nominal[1]).dot(c.contact(1).inward_normal_body)),
+                1e-12)
+          << "the face stays where it is";
+    } else {
+      EXPECT_EQ(moved0, 0.0);
+      EXPECT_EQ((c.contact(1).point_body - nominal[1]).norm(), 0.0);
+      EXPECT_GT(position_error, 0.003) << "the nominal points put the box half the slide off";
+    }
+  }
+}

@@ -100,6 +100,76 @@ def test_exp3s_push_is_felt_by_the_hands_before_the_cameras_see_it():
     assert run.final_position_error_m < 0.02
 
 
+@pytest.fixture
+def balls_in_the_box_frame(monkeypatch):
+    """Where the plant's balls are in the box's true frame, and where the controller believes
+    they touch (its estimate's contact points), after the walk: (true [2, 3], believed [2, 3])."""
+    from pivotcpp.sim.rotation import quat_to_matrix
+
+    last = {}
+    plant_factory, controller = driver.make_plant, driver.runtime.Controller
+
+    class Tracking(controller):
+        def tick(self, sensors):
+            command = super().tick(sensors)
+            last["believed"] = np.array(self.estimate["contact_points_body"])
+            return command
+
+    def make_plant(name, config):
+        manager = plant_factory(name, config)
+
+        class Wrapped:
+            def __enter__(self):
+                plant = manager.__enter__()
+                step = plant.step
+
+                def recording_step(command):
+                    s = step(command)
+                    R = quat_to_matrix(s["box_quaternion"])
+                    last["true"] = np.array([R.T @ (s[f"hand{i}_position"] - s["box_position"])
+                                             for i in (1, 2)])
+                    return s
+
+                plant.step = recording_step
+                return plant
+
+            def __exit__(self, *exc):
+                return manager.__exit__(*exc)
+
+        return Wrapped()
+
+    monkeypatch.setattr(driver, "make_plant", make_plant)
+    monkeypatch.setattr(driver.runtime, "Controller", Tracking)
+    return last
+
+
+@pytest.mark.parametrize("track", [True, False])
+def test_exp3_in_qs_as_the_paper_ran_it(balls_in_the_box_frame, track):
+    """exp3's push while the box walks in QS (graph.beta_g = 0), every detector on: the force
+    difference fires first, the walk stops, and the pitch in the grip slides one ball ~1 cm up
+    its face. The controller re-estimates where each ball touches (sensing.contact_track_s) and
+    walks on in QS to the target; with the nominal points it presses the box to the pose where
+    the slid ball would sit at its nominal point, and a later QS landing slides (10.8 mm)."""
+    cfg = load_config(None, ["walk.steps=2", "graph.beta_g=0",
+                             f"sensing.contact_track_s={0.2 if track else 0.0}"],
+                      overlays=("exp3",))
+    run = driver.run_walk(cfg, "hands", "exp3", "graph")
+    (push,) = run.disturbances
+    assert push.detected_t is not None and push.detected_t - push.t < 0.05
+    assert run.detections[0]["cause"] == "force"
+    assert [s.mode for s in run.steps] == ["QS", "QS"]
+    true, believed = balls_in_the_box_frame["true"], balls_in_the_box_frame["believed"]
+    along = (true - believed)[:, [0, 2]]  # components on the faces (x, z of the body frame)
+    assert np.abs(true[:, 2]).max() > 0.005, "the push slid a ball along its face"
+    if track:
+        assert run.success, run.failure
+        assert np.abs(along).max() < 0.0015, (true, believed)
+        assert run.final_position_error_m < 0.005
+    else:
+        assert not run.success and "slid" in run.failure, run.failure
+        assert np.abs(along).max() > 0.005
+
+
 # A push the table carries: down on the top's hind edge during the second step's swing, 17 N and
 # 11 deg off vertical (trial 21 of `pivotcpp sweep --seed 1`, without its noise and scales). It
 # turns the box by less than the vision threshold and hardly changes what the hands carry in sum,

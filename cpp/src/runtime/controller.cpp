@@ -14,9 +14,7 @@ namespace pivot::runtime {
 
 namespace {
 constexpr double kTwoPi = 6.283185307179586;
-constexpr const char* kControllerSettings = "pivot::runtime::ControllerSettings";
 constexpr const char* kArmSettings = "pivot::runtime::ArmSettings";
-constexpr const char* kSensingSettings = "pivot::runtime::SensingSettings";
 constexpr const char* kStart = "pivot::runtime::Controller::start()";
 
 using Clock = std::chrono::steady_clock;
@@ -24,103 +22,11 @@ double seconds(Clock::time_point a, Clock::time_point b) noexcept {
   return std::chrono::duration<double>(b - a).count();
 }
 
-bool finite_positive(double v) noexcept { return std::isfinite(v) && v > 0.0; }
-bool finite_non_negative(double v) noexcept { return std::isfinite(v) && v >= 0.0; }
-
 /// The yaw equal to `yaw` modulo 2π that is nearest to `near` (the reference does not wrap).
 double unwrap_near(double yaw, double near) noexcept {
   return near + std::remainder(yaw - near, kTwoPi);
 }
 }  // namespace
-
-const char* to_string(TickStatus status) noexcept {
-  switch (status) {
-    case TickStatus::kOk:
-      return "ok";
-    case TickStatus::kDone:
-      return "done";
-    case TickStatus::kQpNotSolved:
-      return "qp_not_solved";
-    case TickStatus::kBadSensors:
-      return "bad_sensors";
-    case TickStatus::kNotStarted:
-      return "not_started";
-  }
-  return "unknown";
-}
-
-const char* to_string(StateSource source) noexcept {
-  return source == StateSource::kSensing ? "sensing" : "plant";
-}
-
-void SensingSettings::validate() const {
-  const char* where = kSensingSettings;
-  check(finite_positive(vision_max_age_s), where, "vision_max_age_s", vision_max_age_s, "> 0 (s)");
-  check(finite_non_negative(omega_filter_s), where, "omega_filter_s", omega_filter_s, ">= 0 (s)");
-  check(finite_non_negative(force_filter_s), where, "force_filter_s", force_filter_s, ">= 0 (s)");
-  check(finite_positive(innovation_threshold_rad), where, "innovation_threshold_rad",
-        innovation_threshold_rad, "> 0 (rad)");
-  check(finite_non_negative(load_adapt_s), where, "load_adapt_s", load_adapt_s,
-        ">= 0 (s; 0: off)");
-  check(finite_positive(force_residual_threshold_n), where, "force_residual_threshold_n",
-        force_residual_threshold_n, "> 0 (N)");
-  check(finite_positive(force_difference_threshold_n), where, "force_difference_threshold_n",
-        force_difference_threshold_n, "> 0 (N)");
-}
-
-void ArmSettings::validate() const {
-  if (!enabled) return;
-  const char* where = kArmSettings;
-  check(!urdf_path.empty(), where, "urdf_path", urdf_path, "a URDF file",
-        "set it to the robot's URDF file");
-  check(!base_link.empty(), where, "base_link", base_link, "a link name");
-  for (int i = 0; i < 2; ++i) {
-    check(!tip_link[i].empty(), where, i == 0 ? "tip_link[0]" : "tip_link[1]", tip_link[i],
-          "a link name");
-  }
-  check(tip_link[0] != tip_link[1], where, "tip_link[1]", tip_link[1],
-        "another link than tip_link[0]", "the two hands need two different tip links");
-  check(min_joints >= 1 && min_joints <= kMaxArmJoints, where, "min_joints", min_joints,
-        "in [1, " + to_text(kMaxArmJoints) + "]");
-  check(base_position_world.allFinite(), where, "base_position_world", base_position_world,
-        "finite (m)");
-  check(base_quaternion_world.allFinite() && base_quaternion_world.norm() > 1e-9, where,
-        "base_quaternion_world", base_quaternion_world,
-        "a finite, non-zero (x, y, z, w) quaternion");
-  check(finite_positive(position_gain), where, "position_gain", position_gain, "> 0 (1/s)");
-  check(finite_positive(normal_damping), where, "normal_damping", normal_damping,
-        "> 0 (N s/m)");
-  check(finite_positive(orientation_gain), where, "orientation_gain", orientation_gain,
-        "> 0 (1/s)");
-  check(finite_positive(velocity_limit_fraction) && velocity_limit_fraction <= 1.0, where,
-        "velocity_limit_fraction", velocity_limit_fraction, "in (0, 1]");
-  ik.validate();
-}
-
-void ControllerSettings::validate() const {
-  const char* where = kControllerSettings;
-  check(box_size_m.allFinite() && (box_size_m.array() > 0.0).all(), where, "box_size_m",
-        box_size_m, "three finite sizes > 0 (m)");
-  check(finite_positive(box_mass_kg), where, "box_mass_kg", box_mass_kg, "> 0 (kg)");
-  check(std::isfinite(contact_ahead_m) && std::abs(contact_ahead_m) < box_size_m.x() / 2.0, where,
-        "contact_ahead_m", contact_ahead_m, "inside the face (|x| < box_size_m.x / 2)");
-  check(std::isfinite(contact_height_m) && std::abs(contact_height_m) < box_size_m.z() / 2.0,
-        where, "contact_height_m", contact_height_m, "inside the face (|z| < box_size_m.z / 2)");
-  check(finite_positive(ball_radius_m), where, "ball_radius_m", ball_radius_m, "> 0 (m)");
-  check(finite_non_negative(min_squeeze_n) && min_squeeze_n <= mpc.f_max, where, "min_squeeze_n",
-        min_squeeze_n, "in [0, mpc.f_max = " + to_text(mpc.f_max) + "] (N)");
-  check(finite_positive(period_s), where, "period_s", period_s, "> 0 (s)");
-  check(finite_non_negative(blind_coast_s), where, "blind_coast_s", blind_coast_s, ">= 0 (s)");
-  check(finite_non_negative(blind_settle_s), where, "blind_settle_s", blind_settle_s,
-        ">= 0 (s)");
-  check((graph.box_size_m - box_size_m).norm() < 1e-12, where, "graph.box_size_m",
-        graph.box_size_m, "box_size_m = " + to_text(box_size_m) + " (one box)");
-  mpc.validate();
-  graph.validate();
-  impedance.validate();
-  arms.validate();
-  sensing.validate();
-}
 
 static EstimatorSettings estimator_settings(const ControllerSettings& s) {
   EstimatorSettings e;
@@ -159,6 +65,7 @@ Controller::Controller(const ControllerSettings& settings)
   contact_[0].inward_normal_body = Eigen::Vector3d::UnitY();
   contact_[1].point_body = {settings.contact_ahead_m, half_y, settings.contact_height_m};
   contact_[1].inward_normal_body = -Eigen::Vector3d::UnitY();
+  for (int i = 0; i < 2; ++i) nominal_contact_[i] = contact_[i].point_body;
   x_ref_.setZero();
   const ArmSettings& a = settings.arms;
   if (a.enabled) {
@@ -189,6 +96,10 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
           to_text(n) + " finite joint positions of " + arm_[i]->tip_link() + "'s arm");
   }
   if (!sensors_finite(sensors)) throw_invalid_argument(kStart, "NaN or Inf in the sensors");
+  for (int i = 0; i < 2; ++i) {  // a new walk starts from the nominal grip
+    contact_[i].point_body = nominal_contact_[i];
+    estimator_.set_contact_body(i, nominal_contact_[i]);
+  }
   if (sensing()) {
     if (!estimator_.start(sensors.t_s, sensors.vision, sensors.hand_position)) {
       throw_invalid_argument(kStart,
@@ -231,6 +142,7 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   last_command_.position_reference = box_position_;
   anchor_vertex_ = -1;
   anchor_edge_ = -2;
+  t_contact_track_ = sensors.t_s;
   faults_ = FaultCounters{};
   qp_failing_ = false;
   blind_ = false;
@@ -487,10 +399,37 @@ bool Controller::estimate_state(const Sensors& s) noexcept {
                          commanded)) {
     return false;
   }
+  if (estimator_.new_vision()) track_contacts(s);
   box_position_ = estimator_.position();
   box_quaternion_ = estimator_.quaternion();
   box_omega_ = estimator_.angular_velocity();
   return true;
+}
+
+void Controller::track_contacts(const Sensors& s) noexcept {
+  const double tau = settings_.sensing.contact_track_s;
+  // Only while an edge is under way with its pivot latched (hand_commands): that vertex stands
+  // on the table, so it fixes the box's position independently of where the balls touch.
+  if (!(tau > 0.0) || walker_.done() || anchor_edge_ != walker_.current_edge() ||
+      anchor_vertex_ != walker_.pivot_vertex() || anchor_edge_ < 0) {
+    t_contact_track_ = s.vision.t_s;
+    return;
+  }
+  const double dt = std::max(0.0, s.vision.t_s - t_contact_track_);
+  t_contact_track_ = s.vision.t_s;
+  const double k = 1.0 - std::exp(-dt / tau);
+  const Eigen::Matrix3d& R = estimator_.rotation();
+  const Eigen::Vector3d p = anchor_world_ - R * body_.shape().vertices()[anchor_vertex_];
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d& n = contact_[i].inward_normal_body;
+    const Eigen::Vector3d seen =
+        R.transpose() * (s.hand_position[i] + settings_.ball_radius_m * (R * n) - p);
+    Eigen::Vector3d along = seen - nominal_contact_[i];
+    along -= n * n.dot(along);  // the face stays where it is; the ball moves on it
+    const Eigen::Vector3d offset = contact_[i].point_body - nominal_contact_[i];
+    contact_[i].point_body = nominal_contact_[i] + offset + k * (along - offset);
+    estimator_.set_contact_body(i, contact_[i].point_body);
+  }
 }
 
 void Controller::push_reference(double t_s, const Eigen::Vector3d& euler) noexcept {

@@ -242,4 +242,8 @@ bool StateEstimator::update(double t_s, const VisionSample& vision,
   return true;
 }
 
+void StateEstimator::set_contact_body(int i, const Eigen::Vector3d& point) noexcept {
+  if ((i == 0 || i == 1) && point.allFinite()) settings_.contact_body[i] = point;
+}
+
 }  // namespace pivot::runtime

@@ -155,6 +155,13 @@ struct SensingSettings {
   /// the support foot's line needs more on one hand than on the other). Every policy learns it:
   /// integral action is the controller's, not the gait switch's (docs/sensing.md).
   double load_adapt_s = 0.3;
+  /// Where each ball touches its face, re-estimated at every camera sample while the box walks:
+  /// with the box's orientation from the estimate and its position from the pivot of the edge in
+  /// progress (which stands on the table), the ball's contact point in the box's frame, its
+  /// components along the face low-passed with this time constant (0: off, the nominal points).
+  /// A push that turns the box in the grip slides the balls along the faces; the hands' targets
+  /// and the MPC's lever arms then use the points the balls really touch (docs/sensing.md).
+  double contact_track_s = 0.2;
   void validate() const;  ///< throws std::invalid_argument naming the field
 };
 
@@ -276,6 +283,8 @@ class Controller {
   // The steps of tick(), in order.
   bool sensors_finite(const Sensors& s) const noexcept;
   bool estimate_state(const Sensors& s) noexcept;  // fills box_*_ (plant or sensing)
+  // Sensing: the balls' contact points from the camera sample just used and the edge's pivot.
+  void track_contacts(const Sensors& s) noexcept;
   // Bad sensors: the last command again, its velocities zeroed after blind_coast_s.
   TickStatus hold_blind(const Sensors& s, Command& command) noexcept;
   // Good sensors after bad ones: the plan waits for the time the hands held.
@@ -312,6 +321,8 @@ class Controller {
   int anchor_vertex_ = -1;  // the pivot whose measured position anchors the hand targets
   int anchor_edge_ = -2;
   Eigen::Vector3d anchor_world_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d nominal_contact_[2]{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  double t_contact_track_ = 0.0;  // the camera sample the contact points last moved on
   bool started_ = false;
   // Arm layer (null without arms).
   std::unique_ptr<kinematics::ArmKinematics> arm_[2];

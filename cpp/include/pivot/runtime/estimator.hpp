@@ -81,6 +81,12 @@ class StateEstimator {
               const Eigen::Vector3d& pivot_world, const Eigen::Vector3d hand_force[2],
               const Eigen::Vector3d commanded_force[2]) noexcept;
 
+  /// Moves hand i's body-frame contact point (EstimatorSettings::contact_body) from the next
+  /// update on: the controller's contact tracking (SensingSettings::contact_track_s). i is 0 or
+  /// 1; anything else, or a point that is not finite, is ignored.
+  void set_contact_body(int i, const Eigen::Vector3d& point) noexcept;
+  const Eigen::Vector3d& contact_body(int i) const noexcept { return settings_.contact_body[i]; }
+
   const Eigen::Matrix3d& rotation() const noexcept { return R_; }
   Eigen::Vector4d quaternion() const noexcept;  ///< (x, y, z, w)
   const Eigen::Vector3d& position() const noexcept { return position_; }
