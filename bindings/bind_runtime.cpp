@@ -58,6 +58,7 @@ void bind_runtime(py::module_& m) {
                      &runtime::SensingSettings::force_difference_threshold_n)
       .def_readwrite("load_adapt_s", &runtime::SensingSettings::load_adapt_s)
       .def_readwrite("contact_track_s", &runtime::SensingSettings::contact_track_s)
+      .def_readwrite("load_track_s", &runtime::SensingSettings::load_track_s)
       .def("validate", &runtime::SensingSettings::validate);
 
   py::class_<ArmSettings>(m, "ArmSettings",

@@ -300,6 +300,9 @@ SCHEMA: dict[str, Key] = {
     "sensing.load_adapt_s": Key("float", "after a force detection the unexpected load is learnt "
                                 "into the hands' vertical feedforward with this time constant "
                                 "(0: off)", "s", ge=0.0),
+    "sensing.load_track_s": Key("float", "before any force detection the load is learnt the same "
+                                "way, slowly, with this time constant (0: off): a load under the "
+                                "force threshold", "s", ge=0.0),
     "sensing.contact_track_s": Key("float", "where each ball touches its face is re-estimated at "
                                    "every camera sample (box orientation from the estimate, "
                                    "position from the edge's pivot) and low-passed with this "

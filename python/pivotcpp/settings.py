@@ -150,6 +150,7 @@ def sensing_settings(config: Mapping, s=None):
     s.force_difference_threshold_n = float(config["sensing.force_difference_thr_n"])
     s.load_adapt_s = float(config["sensing.load_adapt_s"])
     s.contact_track_s = float(config["sensing.contact_track_s"])
+    s.load_track_s = float(config["sensing.load_track_s"])
     return s
 
 

@@ -573,3 +573,47 @@ TEST(ControllerSensing, AContactPointFollowsABallThatSlidAlongItsFace) {
     }
   }
 }
+
+// A load under the force threshold (a light bottle: the hands carry 3 N of it) is never felt,
+// so the fast learning never starts; the slow one (load_track_s) learns it all the same:
+// each hand's share approaches its 1.5 N as 1 − e^(−t/τ). Off (0), nothing is learnt.
+TEST(ControllerSensing, ALoadUnderTheThresholdIsLearntSlowly) {
+  for (const double tau : {3.0, 0.0}) {
+    ControllerSettings s = sensing_settings();
+    s.sensing.load_track_s = tau;
+    s.graph.detection_start_delay_s = 0.0;
+    Controller c(s);
+    c.start(sensing_sensors(s, 0.0), pivot::graph::WalkTarget{});
+    pivot::runtime::Command command;
+    const double share = 1.5;  // N per hand, 3 N in sum: under the 5 N threshold
+    for (int k = 1; k <= 300; ++k) {
+      Sensors in = sensing_sensors(s, 0.01 * k);
+      seen_on_plan(in, command);
+      // What the MPC asked of each hand (the command less what was learnt) plus the load.
+      for (int i = 0; i < 2; ++i) {
+        in.hand_force[i].z() = command.hand[i].force.z() - c.learnt_load_n(i) + share;
+      }
+      c.tick(in, command);
+    }
+    EXPECT_FALSE(c.walker().disturbed()) << "a 3 N load is under the threshold";
+    for (int i = 0; i < 2; ++i) {
+      if (tau > 0.0) {
+        EXPECT_NEAR(c.learnt_load_n(i), share * (1.0 - std::exp(-3.0 / tau)), 0.05 * share);
+      } else {
+        EXPECT_EQ(c.learnt_load_n(i), 0.0);
+      }
+    }
+    // The load grows to 6 N: over the threshold, though the residual left after the slow
+    // learning (about 4 N) is not. What was learnt slowly does not hide it from the detector.
+    for (int k = 301; k <= 330; ++k) {
+      Sensors in = sensing_sensors(s, 0.01 * k);
+      seen_on_plan(in, command);
+      for (int i = 0; i < 2; ++i) {
+        in.hand_force[i].z() = command.hand[i].force.z() - c.learnt_load_n(i) + 2.0 * share;
+      }
+      c.tick(in, command);
+    }
+    EXPECT_TRUE(c.walker().disturbed());
+    EXPECT_EQ(c.walker().disturbance_cause(), pivot::graph::Cause::kForce);
+  }
+}

@@ -101,6 +101,42 @@ def test_exp3s_push_is_felt_by_the_hands_before_the_cameras_see_it():
 
 
 @pytest.fixture
+def learnt_load(monkeypatch):
+    """The controller's learnt load per hand at its last tick, N."""
+    last = {}
+    original = driver.runtime.Controller
+
+    class Learning(original):
+        def tick(self, sensors):
+            command = super().tick(sensors)
+            last["n"] = np.array(self.estimate["learnt_load_n"])
+            return command
+
+    monkeypatch.setattr(driver.runtime, "Controller", Learning)
+    return last
+
+
+def test_a_bottle_nobody_feels_is_learnt_slowly(learnt_load):
+    """exp2's 0.5 kg bottle under QS only: the hands carry about 3 N of its 4.9 N, under the 5 N
+    threshold, so no detection ever starts the fast learning. The slow one
+    (sensing.load_track_s) learns it over the walk and the box ends on its target; without it
+    the compliant hands sag under the load for 10 s and the box ends about 1 cm off."""
+    base = ["walk.policy=qs", "disturbance.bottle.mass=0.5"]
+    ends = {}
+    for tau in (3.0, 0.0):
+        cfg = load_config(None, base + [f"sensing.load_track_s={tau}"], overlays=("exp2",))
+        run = driver.run_walk(cfg, "hands", "qs", "qs")
+        assert run.detections == [], "nobody feels it"
+        ends[tau] = run.final_position_error_m
+        if tau > 0.0:
+            assert run.success, run.failure
+            assert 2.0 < learnt_load["n"].sum() < 0.5 * 9.81, learnt_load["n"]
+        else:
+            assert np.all(learnt_load["n"] == 0.0)
+    assert ends[0.0] > ends[3.0] + 0.004, ends
+
+
+@pytest.fixture
 def balls_in_the_box_frame(monkeypatch):
     """Where the plant's balls are in the box's true frame, and where the controller believes
     they touch (its estimate's contact points), after the walk: (true [2, 3], believed [2, 3])."""

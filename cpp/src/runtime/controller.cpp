@@ -246,8 +246,9 @@ graph::ReferenceSample Controller::update_graph(const Sensors& s,
     if (!settling) detect(s);
     // A detected load is learnt into the hands' feedforward whatever the policy: integral action
     // is the controller's, not the gait switch's.
-    const double tau = settings_.sensing.load_adapt_s;
-    if (load_changed_ && tau > 0.0 && s.t_s > t_prev_) {
+    const double tau =
+        load_changed_ ? settings_.sensing.load_adapt_s : settings_.sensing.load_track_s;
+    if (tau > 0.0 && s.t_s > t_prev_) {
       const double gain = std::min(1.0, (s.t_s - t_prev_) / tau);
       for (int i = 0; i < 2; ++i) {
         load_n_[i] += gain * (s.hand_force[i].z() - last_command_.hand[i].force.z());
@@ -467,9 +468,15 @@ void Controller::detect(const Sensors& s) noexcept {
     if (hit && !vision_detecting_) walker_.flag_disturbance(t_s, graph::Cause::kVision);
     vision_detecting_ = hit;
   }
+  // Before a detection the learnt load is the slow learning's (load_track_s): it must not hide
+  // a load from the detector, which sees what the hands carry beyond the MPC's forces.
+  const double slow_sum = load_changed_ ? 0.0 : load_n_[0] + load_n_[1];
+  const double slow_difference = load_changed_ ? 0.0 : load_n_[0] - load_n_[1];
   const bool force_hit =
-      armed && (std::abs(estimator_.force_residual_n()) >= d.force_residual_threshold_n ||
-                std::abs(estimator_.force_difference_n()) >= d.force_difference_threshold_n);
+      armed &&
+      (std::abs(estimator_.force_residual_n() + slow_sum) >= d.force_residual_threshold_n ||
+       std::abs(estimator_.force_difference_n() + slow_difference) >=
+           d.force_difference_threshold_n);
   if (force_hit && !force_detecting_) {
     walker_.flag_disturbance(t_s, graph::Cause::kForce);
     load_changed_ = true;

@@ -50,6 +50,8 @@ void SensingSettings::validate() const {
         force_residual_threshold_n, "> 0 (N)");
   check(finite_positive(force_difference_threshold_n), where, "force_difference_threshold_n",
         force_difference_threshold_n, "> 0 (N)");
+  check(finite_non_negative(load_track_s), where, "load_track_s", load_track_s,
+        ">= 0 (s; 0: off)");
   check(finite_non_negative(contact_track_s), where, "contact_track_s", contact_track_s,
         ">= 0 (s; 0: off)");
 }

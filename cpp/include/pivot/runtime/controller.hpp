@@ -155,6 +155,10 @@ struct SensingSettings {
   /// the support foot's line needs more on one hand than on the other). Every policy learns it:
   /// integral action is the controller's, not the gait switch's (docs/sensing.md).
   double load_adapt_s = 0.3;
+  /// Before any force detection the same law runs slowly, with this time constant (0: off):
+  /// a load under the force threshold (a light bottle nobody feels) is learnt too, over a few
+  /// seconds, while the short transients of lifts and landings average out (docs/sensing.md).
+  double load_track_s = 3.0;
   /// Where each ball touches its face, re-estimated at every camera sample while the box walks:
   /// with the box's orientation from the estimate and its position from the pivot of the edge in
   /// progress (which stands on the table), the ball's contact point in the box's frame, its
