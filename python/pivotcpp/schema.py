@@ -258,6 +258,8 @@ SCHEMA: dict[str, Key] = {
     "exp2.sweep_seeds": Key("int", "the sweep's masses outside Table 2 are walked with the "
                             "first this many seeds of pivotcpp run --seeds (Table 2's rows with "
                             "them all)", ge=1),
+    "exp3.qs_first": Key("bool", "exp3 walks QS before the push, as the paper did "
+                         "(graph.beta_g = 0 for its walks); false: the graph's own choice"),
     "exp2.sweep_step_kg": Key("float", "exp2's sweep step; 0: no sweep (Table 2 only)", "kg",
                               ge=0.0),
     "sensing.enabled": Key("bool", "the controller sees no ground truth: the box's state from "

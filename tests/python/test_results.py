@@ -346,8 +346,17 @@ def test_scenarios_write_result_tables_and_figures(tmp_path, name):
         for png in ("success_vs_mass.png", "euler_graph_2kg.png", "footprints_graph_2kg.png"):
             _png_is_a_figure(tmp_path / png)
     elif name == "exp3":
-        (call,) = driver.calls
-        assert call["config"]["sensing.enabled"] and call["config"]["disturbance.push.force"] > 0
+        # Walked in QS as the paper did, with every detector and with the cameras alone.
+        every, cameras = driver.calls
+        assert [every["name"], cameras["name"]] == ["exp3", "exp3_cameras"]
+        for call in (every, cameras):
+            assert call["config"]["sensing.enabled"] and call["config"]["graph.beta_g"] == 0
+            assert call["config"]["disturbance.push.force"] > 0
+        assert every["config"]["sensing.force_difference_thr_n"] == config[
+            "sensing.force_difference_thr_n"]
+        assert cameras["config"]["sensing.force_difference_thr_n"] >= 1e6
+        assert cameras["config"]["sensing.force_residual_thr_n"] >= 1e6
+        assert "exp3_cameras: no push" in result.summary
         _png_is_a_figure(tmp_path / "euler_exp3.png")
     else:
         assert driver.calls[0]["policy"] == config["walk.policy"]
@@ -449,6 +458,25 @@ def test_exp2_over_seeds_holds_when_each_rate_reaches_its_share(tmp_path, carrie
     assert ds1["successes"] == len(carried) and ds1["required_rate"] == 0.9
     assert ds1["holds"] is holds and result.success is holds
     assert "Holds" in result.summary
+
+
+@pytest.mark.parametrize("failing, success", [({}, True), ({"exp3_cameras": {4}}, True),
+                                              ({"exp3_cameras": {4, 8}}, False),
+                                              ({"exp3": {0, 1}}, False)])
+def test_exp3_succeeds_when_each_variant_reaches_nine_in_ten(tmp_path, failing, success):
+    """Ten seeds of each variant (every detector; the cameras alone): one failure in ten is
+    within the target, two are not, whichever variant they are in."""
+
+    def fail(policy, c):
+        name = "exp3_cameras" if c["sensing.force_residual_thr_n"] >= 1e6 else "exp3"
+        return "slid" if c["sim.seed"] in failing.get(name, set()) else None
+
+    config = load_config(overlays=["exp3"])
+    result = scenarios.run_scenario("exp3", config, plant="hands", out_dir=tmp_path,
+                                    progress=False, run_walk=FakeDriver(fail=fail), seeds=10)
+    assert result.success is success
+    assert len(read_result(tmp_path / "result.json")["runs"]) == 20
+    assert "exp3_cameras: no push" in result.summary and "(needs 90%)" in result.summary
 
 
 def test_the_exp2_sweep_names_each_policys_heaviest_bottle_and_the_papers_claim(tmp_path):

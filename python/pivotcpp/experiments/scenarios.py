@@ -418,8 +418,8 @@ def table2_markdown(rows, sweep=()) -> str:
                      f"| {r['switch_causes'] or '—'} | {r['failure'] or ''} "
                      f"| {r.get('closest_to_limit') or '—'} |")
     if sweep:
-        lines += ["", f"Sweep: largest bottle each policy carried (in >= {100 * CARRIED_RATE:.0f} % "
-                  "of the seeds) with every lighter one also carried:"]
+        lines += ["", "Sweep: largest bottle each policy carried (in >= "
+                  f"{100 * CARRIED_RATE:.0f} % of the seeds) with every lighter one also carried:"]
         best = {p: heaviest_carried(list(sweep), p) for p in SWEEP_POLICIES}
         for policy in SWEEP_POLICIES:
             lines.append(f"- {policy}: "
@@ -431,34 +431,79 @@ def table2_markdown(rows, sweep=()) -> str:
     return "\n".join(lines)
 
 
+# Experiment 3's two variants: every detector (the hands' force residuals feel the push first),
+# and the cameras alone, as the paper saw its push: the hands' thresholds out of reach.
+EXP3_VARIANTS = (("exp3", {}),
+                 ("exp3_cameras", {"sensing.force_residual_thr_n": 1e6,
+                                   "sensing.force_difference_thr_n": 1e6}))
+EXP3_REQUIRED_RATE = 0.9  # issue 13's target: the QS walk with the push succeeds on >= 9 of 10
+
+
 def run_exp3(config: Config, *, plant: str = "hands", out_dir: str | Path,
              progress: bool = True, video: Path | None = None,
              run_walk: RunWalk | None = None, seeds: int = 1,
              workers: int = 1) -> ScenarioResult:
-    """The paper's Experiment 3 (configs/exp3.toml): a push on the box mid-walk, seen by the
-    cameras, once per seed; euler_exp3.png (estimated against true, the detection marked) and
-    the footprints of the first seed."""
+    """The paper's Experiment 3 (configs/exp3.toml): a push on the box while it walks in QS
+    (exp3.qs_first: graph.beta_g = 0), once per seed with every detector and once with the
+    cameras alone (EXP3_VARIANTS). The
+    summary says which detector fired first in each; euler_exp3.png (estimated against true,
+    the detection marked) and the footprints of the first seed with every detector. Succeeds
+    when each variant succeeds on EXP3_REQUIRED_RATE of its seeds."""
     from .plots import plot_euler, plot_footprints, plot_graph_path
+    from .tables import rate_fields, rate_text
 
-    s = _Session("exp3", config, plant, out_dir, progress, video, run_walk, runs=1, seeds=seeds,
-                 workers=workers)
-    runs = s.walk_seeds([(config, "exp3", config["walk.policy"])])["exp3"]
-    run = runs[0]
+    s = _Session("exp3", config, plant, out_dir, progress, video, run_walk,
+                 runs=len(EXP3_VARIANTS), seeds=seeds, workers=workers)
+    base = config.replace({"graph.beta_g": 0.0}) if config["exp3.qs_first"] else config
+    done = s.walk_seeds([(base.replace(values) if values else base, name,
+                          config["walk.policy"]) for name, values in EXP3_VARIANTS])
+    run = done["exp3"][0]
     s.files.append(plot_euler(run, s.out_dir / "euler_exp3.png",
                               title="Euler angles, push mid-walk (red: push, dashed: detected)"))
     s.files.append(plot_footprints(run, s.out_dir / "footprints_exp3.png",
                                    box_length=config["box.size"][0]))
     s.files.append(plot_graph_path(run, config, s.out_dir / "graph_exp3.png"))
+    runs = [r for name, _ in EXP3_VARIANTS for r in done[name]]
     rows = summary_rows(runs)
     summary = summary_markdown(rows)
-    for d in run.disturbances:
-        seen = "not detected" if d.detected_t is None else f"detected at {d.detected_t:.2f} s"
-        summary += f"\n\nPush at {d.t:.2f} s: {seen}."
+    holds = []
+    for name, _ in EXP3_VARIANTS:
+        group = done[name]
+        fields = rate_fields(group)
+        holds.append(fields["success_rate"] >= EXP3_REQUIRED_RATE - 1e-12)
+        summary += f"\n\n{name}: {_first_detections(group)}"
+        if len(group) > 1:
+            summary += (f" Success over {len(group)} seeds: {rate_text(fields)} (needs "
+                        f"{EXP3_REQUIRED_RATE:.0%}); closest to its limit: "
+                        f"{fields['closest_to_limit'] or '–'}.")
     if run.sensing is not None:
-        summary += (f" Cameras: {run.sensing['frames']} frame sets, estimate "
+        summary += (f"\n\nCameras: {run.sensing['frames']} frame sets, estimate "
                     f"{run.sensing['estimate_ms_p50']:.1f} ms (p50); real-time factor "
-                    f"{run.sensing['real_time_factor']:.2f}.")
-    return s.finish(runs, rows, summary + _rate_line(runs))
+                    f"{run.sensing['real_time_factor']:.2f} ({run.name}).")
+    result = s.finish(runs, rows, summary)
+    result.outcome = all(holds)
+    return result
+
+
+def _first_detections(runs: list[RunRecord]) -> str:
+    """"push at 1.10 s, first detected by force at 1.12 s (10 seeds)." over a variant's seeds."""
+    firsts: dict[str, list[float]] = {}
+    missed = 0
+    for r in runs:
+        push = next((d for d in r.disturbances if d.kind == "push"), None)
+        after = [d for d in r.detections if push is None or d["t"] >= push.t - 1e-9]
+        if not after:
+            missed += 1
+            continue
+        firsts.setdefault(str(after[0]["cause"]), []).append(float(after[0]["t"]))
+    push = next((d for d in runs[0].disturbances if d.kind == "push"), None)
+    text = f"push at {push.t:.2f} s" if push is not None else "no push"
+    parts = [f"first detected by {cause} at {min(ts):.2f}"
+             + (f"–{max(ts):.2f}" if max(ts) - min(ts) > 5e-3 else "")
+             + f" s ({len(ts)} of {len(runs)})" for cause, ts in sorted(firsts.items())]
+    if missed:
+        parts.append(f"not detected in {missed} of {len(runs)}")
+    return text + ", " + "; ".join(parts) + "."
 
 
 def realtime_markdown(runs: list[RunRecord]) -> str:
