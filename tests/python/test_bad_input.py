@@ -516,8 +516,8 @@ def test_sensors_that_are_not_a_complete_dict_are_named(walk):
     error(ValueError, lambda: controller.tick(missing), "missing key 'hand2_force'")
     type_error(lambda: controller.tick(list(sensors.items())), "sensors: expected a dict",
                "a list")
-    loop = runtime.ControllerLoop(controller_settings(load_config(None, ["sensing.enabled=false"]), "qs"),
-                                  runtime.LoopSettings())
+    oracle = load_config(None, ["sensing.enabled=false"])
+    loop = runtime.ControllerLoop(controller_settings(oracle, "qs"), runtime.LoopSettings())
     type_error(lambda: loop.write_sensors(None), "sensors: expected a dict", "NoneType")
 
 

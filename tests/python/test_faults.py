@@ -83,7 +83,8 @@ def test_faults_the_run_cannot_inject_are_refused():
     with pytest.raises(ValueError, match="fault.camera_dropout_t.*sensing.enabled = true"):
         check_fault_config(load_config(None, ["fault.camera_dropout_t=1", ORACLE]), realtime=False)
     with pytest.raises(ValueError, match="fault.occluded_face.*sensing.enabled"):
-        check_fault_config(load_config(None, ["fault.occluded_face=\"+z\"", ORACLE]), realtime=False)
+        check_fault_config(load_config(None, ['fault.occluded_face="+z"', ORACLE]),
+                           realtime=False)
     # Image noise is on by default (the realistic sensors): without the cameras there is nothing
     # to add it to, and that is not an error.
     check_fault_config(load_config(None, ["noise.image_std=3", ORACLE]), realtime=False)

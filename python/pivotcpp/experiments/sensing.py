@@ -5,11 +5,11 @@ plant's three cameras when a frame is due (``camera.rate_hz``), estimates the bo
 the AprilTags (pivotcpp.vision, the C++ estimator, with cameras calibrated a little off the
 plant's: ``camera.calibration_*``) and delivers that estimate ``sensing.vision_latency_s`` plus a
 jitter of up to ``sensing.vision_jitter_s`` after the frames were taken (the pipeline's delay,
-modelled in lockstep and drawn from ``sim.seed`` so that runs stay deterministic). ``sensors(plant_sensors)`` is the controller's input:
-the plant's sensors *without* the box's ground truth (every ``box_*`` key removed) plus the
-newest delivered camera estimate (``vision_valid``, ``vision_t``, ``vision_position``,
-``vision_quaternion``). The hands' positions, orientations and wrist forces stay: robot
-kinematics and force sensing.
+modelled in lockstep and drawn from ``sim.seed`` so that runs stay deterministic).
+``sensors(plant_sensors)`` is the controller's input: the plant's sensors *without* the box's
+ground truth (every ``box_*`` key removed) plus the newest delivered camera estimate
+(``vision_valid``, ``vision_t``, ``vision_position``, ``vision_quaternion``). The hands'
+positions, orientations and wrist forces stay: robot kinematics and force sensing.
 """
 
 from __future__ import annotations
