@@ -17,9 +17,6 @@ constexpr const char* kNodeNames[kNumNodeKinds] = {"REST", "SS_RIGHT", "SS_LEFT"
 constexpr const char* kGraph = "pivot::graph";
 constexpr const char* kSettings = "pivot::graph::Settings";
 
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
-bool finite_non_negative(double v) { return std::isfinite(v) && v >= 0.0; }
-
 bool is_ss(NodeKind k) { return k == NodeKind::kSsRight || k == NodeKind::kSsLeft; }
 bool is_mode_node(NodeKind k) { return k == NodeKind::kDs || k == NodeKind::kQs; }
 Mode mode_of(NodeKind k) {

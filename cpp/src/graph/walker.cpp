@@ -509,8 +509,10 @@ Status Walker::sample_reference(double t_s, double period_s,
 }
 
 bool Walker::set_cost_weights(const CostWeights& w) noexcept {
-  const auto ok = [](double v) { return std::isfinite(v) && v >= 0.0; };
-  if (!ok(w.alpha_g) || !ok(w.beta_g) || !ok(w.gamma_g)) return false;
+  if (!finite_non_negative(w.alpha_g) || !finite_non_negative(w.beta_g) ||
+      !finite_non_negative(w.gamma_g)) {
+    return false;
+  }
   weights_ = w;
   replan_tail();
   return true;

@@ -135,18 +135,17 @@ Vector3d PivotPlant::velocity_world(const Vector3d& point_body) const noexcept {
 
 void ClosedLoopScenario::validate() const {
   const char* where = "pivot::mpc::ClosedLoopScenario";
-  const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  check(positive(size_x_m), where, "size_x_m", size_x_m, "> 0 (m)");
-  check(positive(size_y_m), where, "size_y_m", size_y_m, "> 0 (m)");
-  check(positive(size_z_m), where, "size_z_m", size_z_m, "> 0 (m)");
-  check(positive(mass_kg), where, "mass_kg", mass_kg, "> 0 (kg)");
+  check(finite_positive(size_x_m), where, "size_x_m", size_x_m, "> 0 (m)");
+  check(finite_positive(size_y_m), where, "size_y_m", size_y_m, "> 0 (m)");
+  check(finite_positive(size_z_m), where, "size_z_m", size_z_m, "> 0 (m)");
+  check(finite_positive(mass_kg), where, "mass_kg", mass_kg, "> 0 (kg)");
   check(std::isfinite(tilt_roll_rad) && std::abs(tilt_roll_rad) < 1.0, where, "tilt_roll_rad",
         tilt_roll_rad, "|value| < 1 rad");
   check(std::isfinite(tilt_pitch_rad) && std::abs(tilt_pitch_rad) < 1.0, where, "tilt_pitch_rad",
         tilt_pitch_rad, "|value| < 1 rad");
   check(std::isfinite(yaw_amplitude_rad) && std::abs(yaw_amplitude_rad) < 1.5, where,
         "yaw_amplitude_rad", yaw_amplitude_rad, "|value| < 1.5 rad");
-  check(positive(move_duration_s), where, "move_duration_s", move_duration_s, "> 0 s");
+  check(finite_positive(move_duration_s), where, "move_duration_s", move_duration_s, "> 0 s");
   check(std::isfinite(contact_ahead_m) && std::abs(contact_ahead_m) <= 0.5 * size_x_m, where,
         "contact_ahead_m", contact_ahead_m, "|value| <= size_x_m / 2 (on the side face)");
   check(std::isfinite(contact_height_m) && std::abs(contact_height_m) <= 0.5 * size_z_m, where,

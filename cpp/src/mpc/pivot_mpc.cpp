@@ -27,8 +27,6 @@ constexpr double kGimbalCosine = 1e-6;
 
 constexpr const char* kSettings = "pivot::mpc::Settings";
 
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
-
 const Settings& validated(const Settings& settings) {
   settings.validate();
   return settings;

@@ -28,14 +28,23 @@ double unwrap_near(double yaw, double near) noexcept {
 }
 }  // namespace
 
+// Where hand i grips the box as configured (before any tracking): on the −y face (hand 0) or the
+// +y face (hand 1), contact_ahead_m ahead of the centre and contact_height_m above it.
+static mpc::HandContact nominal_contact(const ControllerSettings& s, int i) {
+  const double side = i == 0 ? -1.0 : 1.0;
+  mpc::HandContact c;
+  c.point_body = {s.contact_ahead_m, side * s.box_size_m.y() / 2.0, s.contact_height_m};
+  c.inward_normal_body = -side * Eigen::Vector3d::UnitY();
+  return c;
+}
+
 static EstimatorSettings estimator_settings(const ControllerSettings& s) {
   EstimatorSettings e;
   e.ball_radius_m = s.ball_radius_m;
-  const double half_y = s.box_size_m.y() / 2.0;
-  e.contact_body[0] = {s.contact_ahead_m, -half_y, s.contact_height_m};
-  e.contact_body[1] = {s.contact_ahead_m, half_y, s.contact_height_m};
-  e.normal_body[0] = Eigen::Vector3d::UnitY();
-  e.normal_body[1] = -Eigen::Vector3d::UnitY();
+  for (int i = 0; i < 2; ++i) {
+    e.contact_body[i] = nominal_contact(s, i).point_body;
+    e.normal_body[i] = nominal_contact(s, i).inward_normal_body;
+  }
   e.vision_max_age_s = s.sensing.vision_max_age_s;
   e.omega_filter_s = s.sensing.omega_filter_s;
   e.force_filter_s = s.sensing.force_filter_s;
@@ -60,12 +69,7 @@ Controller::Controller(const ControllerSettings& settings)
       impedance_{control::Impedance(settings.impedance), control::Impedance(settings.impedance)},
       x_ref_(6, settings.mpc.horizon),
       estimator_(estimator_settings(settings)) {
-  const double half_y = settings.box_size_m.y() / 2.0;
-  contact_[0].point_body = {settings.contact_ahead_m, -half_y, settings.contact_height_m};
-  contact_[0].inward_normal_body = Eigen::Vector3d::UnitY();
-  contact_[1].point_body = {settings.contact_ahead_m, half_y, settings.contact_height_m};
-  contact_[1].inward_normal_body = -Eigen::Vector3d::UnitY();
-  for (int i = 0; i < 2; ++i) nominal_contact_[i] = contact_[i].point_body;
+  for (int i = 0; i < 2; ++i) contact_[i] = nominal_contact(settings, i);
   x_ref_.setZero();
   const ArmSettings& a = settings.arms;
   if (a.enabled) {
@@ -97,8 +101,8 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   }
   if (!sensors_finite(sensors)) throw_invalid_argument(kStart, "NaN or Inf in the sensors");
   for (int i = 0; i < 2; ++i) {  // a new walk starts from the nominal grip
-    contact_[i].point_body = nominal_contact_[i];
-    estimator_.set_contact_body(i, nominal_contact_[i]);
+    contact_[i] = nominal_contact(settings_, i);
+    estimator_.set_contact_body(i, contact_[i].point_body);
   }
   if (sensing()) {
     if (!estimator_.start(sensors.t_s, sensors.vision, sensors.hand_position)) {
@@ -422,14 +426,14 @@ void Controller::track_contacts(const Sensors& s) noexcept {
   const Eigen::Matrix3d& R = estimator_.rotation();
   const Eigen::Vector3d p = anchor_world_ - R * body_.shape().vertices()[anchor_vertex_];
   for (int i = 0; i < 2; ++i) {
+    Eigen::Vector3d& point = contact_[i].point_body;
     const Eigen::Vector3d& n = contact_[i].inward_normal_body;
     const Eigen::Vector3d seen =
         R.transpose() * (s.hand_position[i] + settings_.ball_radius_m * (R * n) - p);
-    Eigen::Vector3d along = seen - nominal_contact_[i];
-    along -= n * n.dot(along);  // the face stays where it is; the ball moves on it
-    const Eigen::Vector3d offset = contact_[i].point_body - nominal_contact_[i];
-    contact_[i].point_body = nominal_contact_[i] + offset + k * (along - offset);
-    estimator_.set_contact_body(i, contact_[i].point_body);
+    // Low-pass toward where the ball is seen, along the face only (the face does not move).
+    const Eigen::Vector3d step = seen - point;
+    point += k * (step - n * n.dot(step));
+    estimator_.set_contact_body(i, point);
   }
 }
 

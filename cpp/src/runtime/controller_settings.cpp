@@ -12,9 +12,6 @@ namespace {
 constexpr const char* kControllerSettings = "pivot::runtime::ControllerSettings";
 constexpr const char* kArmSettings = "pivot::runtime::ArmSettings";
 constexpr const char* kSensingSettings = "pivot::runtime::SensingSettings";
-
-bool finite_positive(double v) noexcept { return std::isfinite(v) && v > 0.0; }
-bool finite_non_negative(double v) noexcept { return std::isfinite(v) && v >= 0.0; }
 }  // namespace
 
 const char* to_string(TickStatus status) noexcept {

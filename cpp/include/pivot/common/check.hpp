@@ -12,6 +12,7 @@
 // returns a status and never throws. Header-only, so that the header-only QP can use it too.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <stdexcept>
@@ -20,6 +21,10 @@
 #include <utility>
 
 namespace pivot {
+
+/// The two range tests the settings' validate() functions share.
+inline bool finite_positive(double v) noexcept { return std::isfinite(v) && v > 0.0; }
+inline bool finite_non_negative(double v) noexcept { return std::isfinite(v) && v >= 0.0; }
 
 /// Values as the messages print them: numbers with up to 6 significant digits ("0.035", "45",
 /// "1e-09", "nan"), vectors as "[0.6, 0.4, 0.2]", strings quoted ('arm_left_ball').

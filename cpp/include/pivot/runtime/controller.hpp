@@ -325,7 +325,6 @@ class Controller {
   int anchor_vertex_ = -1;  // the pivot whose measured position anchors the hand targets
   int anchor_edge_ = -2;
   Eigen::Vector3d anchor_world_{Eigen::Vector3d::Zero()};
-  Eigen::Vector3d nominal_contact_[2]{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   double t_contact_track_ = 0.0;  // the camera sample the contact points last moved on
   bool started_ = false;
   // Arm layer (null without arms).
