@@ -486,17 +486,17 @@ def run_exp3(config: Config, *, plant: str = "hands", out_dir: str | Path,
 
 
 def _first_detections(runs: list[RunRecord]) -> str:
-    """"push at 1.10 s, first detected by force at 1.12 s (10 seeds)." over a variant's seeds."""
+    """"push at 1.10 s, first detected by force at 1.12 s (10 of 10)." over a variant's seeds
+    (every seed pushes at the same time: the config's)."""
+    push = next((d for d in runs[0].disturbances if d.kind == "push"), None)
     firsts: dict[str, list[float]] = {}
     missed = 0
     for r in runs:
-        push = next((d for d in r.disturbances if d.kind == "push"), None)
         after = [d for d in r.detections if push is None or d["t"] >= push.t - 1e-9]
         if not after:
             missed += 1
             continue
         firsts.setdefault(str(after[0]["cause"]), []).append(float(after[0]["t"]))
-    push = next((d for d in runs[0].disturbances if d.kind == "push"), None)
     text = f"push at {push.t:.2f} s" if push is not None else "no push"
     parts = [f"first detected by {cause} at {min(ts):.2f}"
              + (f"–{max(ts):.2f}" if max(ts) - min(ts) > 5e-3 else "")
