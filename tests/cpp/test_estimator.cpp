@@ -213,6 +213,29 @@ TEST(StateEstimator, CameraSamplesAreBlendedInUnlessTheBoxTurnedInTheGrip) {
             std::string::npos);
 }
 
+TEST(StateEstimator, ASnapRequestTakesTheNextSampleWhole) {
+  // A disturbance under way (the controller's detection): the next sample is taken whole even
+  // though it is under the snap angle; the one after it is blended again.
+  EstimatorSettings s = settings();
+  s.vision_blend_s = 10.0;
+  s.vision_snap_rad = 2.0 * kDeg;
+  StateEstimator est(s);
+  World w;
+  w.place(s);
+  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_p));
+  est.request_snap();
+  ASSERT_TRUE(est.update(0.05, VisionSample{}, w.hand_p, w.pivot(), w.zero, w.zero));  // no sample
+  VisionSample off = w.vision(0.1);
+  off.quaternion = xyzw(rot(Vector3d::UnitX(), 1.0 * kDeg));
+  ASSERT_TRUE(est.update(0.1, off, w.hand_p, w.pivot(), w.zero, w.zero));
+  EXPECT_LT(angle_between(est.rotation(), rot(Vector3d::UnitX(), 1.0 * kDeg)), 1e-9);
+  VisionSample back = w.vision(0.2);  // 1° back, blended: the estimate barely moves
+  ASSERT_TRUE(est.update(0.2, back, w.hand_p, w.pivot(), w.zero, w.zero));
+  const double share = 1.0 - std::exp(-0.1 / 10.0);
+  EXPECT_NEAR(angle_between(est.rotation(), rot(Vector3d::UnitX(), (1.0 - share) * kDeg)), 0.0,
+              1e-9);
+}
+
 TEST(StateEstimator, AFarSampleWaitsForTheNextOneToConfirmIt) {
   // vision_confirm_rad = 3°: a lone sample 6° off (a camera outlier) is dropped; two samples in
   // a row 4° off (the box really turned in the grip) are used, from the second; samples closer

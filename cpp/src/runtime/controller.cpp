@@ -486,6 +486,8 @@ void Controller::detect(const Sensors& s) noexcept {
     load_changed_ = true;
   }
   force_detecting_ = force_hit;
+  // While a disturbance is under way the cameras are believed whole.
+  if (force_hit || vision_detecting_ || walker_.holding()) estimator_.request_snap();
 }
 
 void Controller::arm_commands(const Sensors& s, Command& command) noexcept {

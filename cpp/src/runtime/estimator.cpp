@@ -202,7 +202,8 @@ bool StateEstimator::update(double t_s, const VisionSample& vision,
           sample_at(vision.t_s).R * sample_at(t_vision_).R.transpose();
       innovation_rad_ = log_rotation(R_new * (turned * R_vision_).transpose()).norm();
       double k = 1.0;  // the share of the discrepancy taken
-      if (!confirmed && settings_.vision_blend_s > 0.0 && angle < settings_.vision_snap_rad) {
+      if (!confirmed && !snap_requested_ && settings_.vision_blend_s > 0.0 &&
+          angle < settings_.vision_snap_rad) {
         k = 1.0 - std::exp(-std::max(0.0, vision.t_s - t_vision_) / settings_.vision_blend_s);
       }
       R_anchor_ = angle > 0.0
@@ -212,6 +213,7 @@ bool StateEstimator::update(double t_s, const VisionSample& vision,
       R_vision_ = R_new;
       t_vision_ = vision.t_s;
       new_vision_ = true;
+      snap_requested_ = false;
     }
   }
   vision_age_s_ = t_s - t_vision_;
