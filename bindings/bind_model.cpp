@@ -29,6 +29,8 @@ void bind_model(py::module_& m) {
 
   m.def("skew", [](const DoubleArray& v) { return skew(to_vec3(v, "v")); }, py::arg("v"),
         "[v×] (3x3): skew(v) @ a == cross(v, a)");
+  m.def("log_rotation", [](const DoubleArray& R) { return log_rotation(to_mat3(R, "R")); },
+        py::arg("R"), "Rotation vector (axis x angle, rad, angle in [0, pi]) of R: SO(3)'s log");
   m.def("rotation_from_euler",
         [](const DoubleArray& e) { return rotation_from_euler(to_vec3(e, "euler")); },
         py::arg("euler"), "R = Rz(yaw) Ry(pitch) Rx(roll) for euler = [roll, pitch, yaw]");

@@ -187,6 +187,7 @@ py::dict estimate_dict(const BoxPoseEstimate& e) {
   d["tags_rejected"] = e.tags_rejected;
   d["cameras_used"] = e.cameras_used;
   d["reprojection_rms_px"] = e.reprojection_rms_px;
+  d["orientation_std_rad"] = e.orientation_std_rad;
   d["detect_time_s"] = e.detect_time_s;
   d["total_time_s"] = e.total_time_s;
   return d;
@@ -272,7 +273,10 @@ void bind_vision_settings(py::module_& m) {
       .def_readwrite("min_view_cos", &FusionSettings::min_view_cos)
       .def_readwrite("refine", &FusionSettings::refine)
       .def_readwrite("refine_iterations", &FusionSettings::refine_iterations)
+      .def_readwrite("refine_per_camera", &FusionSettings::refine_per_camera)
       .def_readwrite("max_reprojection_rms_px", &FusionSettings::max_reprojection_rms_px)
+      .def_readwrite("corner_std_px", &FusionSettings::corner_std_px)
+      .def_readwrite("max_orientation_std_rad", &FusionSettings::max_orientation_std_rad)
       .def("validate", &FusionSettings::validate);
 
   py::class_<BoxEstimatorSettings>(m, "BoxEstimatorSettings", "Detector and fusion settings")
@@ -402,6 +406,7 @@ void bind_box_estimator(py::module_& m) {
       .def_readonly("tags_rejected", &BoxPoseEstimate::tags_rejected)
       .def_readonly("cameras_used", &BoxPoseEstimate::cameras_used)
       .def_readonly("reprojection_rms_px", &BoxPoseEstimate::reprojection_rms_px)
+      .def_readonly("orientation_std_rad", &BoxPoseEstimate::orientation_std_rad)
       .def_readonly("detect_time_s", &BoxPoseEstimate::detect_time_s)
       .def_readonly("total_time_s", &BoxPoseEstimate::total_time_s)
       .def("as_dict", &estimate_dict)

@@ -37,6 +37,22 @@ TEST(Rotation, SkewIsCrossProduct) {
   EXPECT_TRUE((pm::skew(v) + pm::skew(v).transpose()).isZero(0.0));
 }
 
+TEST(Rotation, LogRotationIsTheAxisTimesTheAngle) {
+  const Vector3d axis = Vector3d(0.2, -0.5, 0.8).normalized();
+  for (double angle : {0.0, 1e-7, 0.3, 2.0, 3.1}) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+    EXPECT_TRUE(pm::log_rotation(R).isApprox(angle * axis, 1e-9) ||
+                (angle == 0.0 && pm::log_rotation(R).isZero(1e-15)))
+        << angle;
+    // exp(skew(w)) for the log w gives the rotation back.
+    const Vector3d w = pm::log_rotation(R);
+    const Eigen::Matrix3d back =
+        w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                     : Eigen::Matrix3d::Identity();
+    EXPECT_TRUE(back.isApprox(R, 1e-12)) << angle;
+  }
+}
+
 TEST(Rotation, EulerMatchesAngleAxisComposition) {
   std::mt19937 rng(7);
   for (int i = 0; i < 200; ++i) {

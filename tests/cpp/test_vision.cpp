@@ -378,6 +378,44 @@ TEST(VisionBoxPose, TwoCamerasGiveTheKnownPose) {
   EXPECT_GE(e.total_time_s, e.detect_time_s);
 }
 
+// Calibration error: each camera believed 6 mm to one side of where it renders from, the two
+// in opposite directions. One camera alone sees the box shifted, not turned; a single rigid fit
+// to both turns the box to reconcile them. Refined per camera and averaged, the orientation
+// stays at the calibration-free error.
+TEST(VisionBoxPose, ACameraPlacedOffShiftsTheBoxButDoesNotTurnIt) {
+  const BoxScene scene;
+  std::vector<CameraModel> believed = scene.cameras;
+  for (std::size_t c = 0; c < believed.size(); ++c) {
+    const Vector3d side = believed[c].T_camera_world.linear().row(0).transpose();  // camera x
+    const Vector3d eye = believed[c].T_camera_world.inverse().translation();
+    const double shift = c == 0 ? 0.006 : -0.006;
+    believed[c].T_camera_world =
+        pose(believed[c].T_camera_world.linear().transpose(), eye + shift * side).inverse();
+  }
+  auto rotation_error = [&](bool per_camera) {
+    BoxEstimatorSettings settings;
+    settings.fusion.refine_per_camera = per_camera;
+    BoxPoseEstimator estimator(scene.layout, believed, settings);
+    const BoxPoseEstimate e = estimator.estimate(scene.views(), 0.0);
+    EXPECT_TRUE(e.valid);
+    EXPECT_EQ(e.cameras_used, 2);
+    // Per camera, the error reported is each camera's at its own fit: the tags were found well.
+    if (per_camera) {
+      EXPECT_LT(e.reprojection_rms_px, 0.5);
+    }
+    return angle_between(pivot::model::rotation_from_quaternion(e.quaternion_xyzw),
+                         scene.T_world_box.linear());
+  };
+  BoxPoseEstimator exact(scene.layout, scene.cameras);
+  const double calibrated = angle_between(
+      pivot::model::rotation_from_quaternion(exact.estimate(scene.views(), 0.0).quaternion_xyzw),
+      scene.T_world_box.linear());
+  const double per_camera = rotation_error(true), joint = rotation_error(false);
+  EXPECT_LT(per_camera, calibrated + 0.05 * kDeg);
+  EXPECT_GT(joint, per_camera + 0.15 * kDeg)
+      << "joint " << joint / kDeg << " deg, per camera " << per_camera / kDeg << " deg";
+}
+
 TEST(VisionBoxPose, NoTagsIsInvalidAndWrongCountThrows) {
   const BoxScene scene;
   BoxPoseEstimator estimator(scene.layout, scene.cameras);

@@ -1,5 +1,6 @@
 #include "pivot/model/rotation.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
@@ -11,6 +12,11 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) noexcept {
       v.z(), 0.0, -v.x(),   //
       -v.y(), v.x(), 0.0;
   return s;
+}
+
+Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) noexcept {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
 }
 
 Eigen::Matrix3d rotation_from_euler(const Eigen::Vector3d& euler) noexcept {

@@ -10,10 +10,7 @@ namespace pivot::runtime {
 
 namespace {
 
-Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) noexcept {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
+using model::log_rotation;
 
 /// Re-orthonormalises a rotation that accumulated rounding (keeps it in SO(3)).
 Eigen::Matrix3d orthonormal(const Eigen::Matrix3d& R) noexcept {

@@ -2,6 +2,7 @@
 #include "pivot/vision/box_pose.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -138,6 +139,10 @@ void FusionSettings::validate() const {
         refine_iterations, "in 0..100");
   check(std::isfinite(max_reprojection_rms_px) && max_reprojection_rms_px > 0.0, where,
         "max_reprojection_rms_px", max_reprojection_rms_px, "> 0 (px)");
+  check(std::isfinite(corner_std_px) && corner_std_px > 0.0, where, "corner_std_px",
+        corner_std_px, "> 0 (px)");
+  check(max_orientation_std_rad > 0.0, where, "max_orientation_std_rad", max_orientation_std_rad,
+        "> 0 (rad; infinity: no limit)");
 }
 
 // ---- fusion -------------------------------------------------------------------------------------
@@ -222,12 +227,12 @@ int fuse_box_poses(std::vector<TagObservation>& obs, const FusionSettings& setti
 
 double reprojection_rms(const std::vector<TagObservation>& obs,
                         const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
-                        const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+                        const Eigen::Matrix3d& R, const Eigen::Vector3d& t, int camera) {
   double sum = 0.0;
   int n = 0;
   for (const auto& o : obs) {
     const BoxTag* tag = layout.find(o.tag_id);
-    if (!o.inlier || tag == nullptr) continue;
+    if (!o.inlier || tag == nullptr || (camera >= 0 && o.camera != camera)) continue;
     const CameraModel& cam = cameras[static_cast<std::size_t>(o.camera)];
     const auto corners = tag->corners_body();
     for (int k = 0; k < 4; ++k) {
@@ -242,48 +247,71 @@ double reprojection_rms(const std::vector<TagObservation>& obs,
   return n == 0 ? 0.0 : std::sqrt(sum / n);
 }
 
+namespace {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+// Gauss–Newton normal equations of the inliers' reprojection error at (R, t), in every camera or
+// in `camera` (>= 0) only: H = Σ w JᵀJ, g = Σ w Jᵀr for the perturbation R <- exp(δθ) R,
+// t <- t + δt (world frame), x = [δt; δθ]. False if a corner is behind its camera.
+bool normal_equations(const std::vector<TagObservation>& obs,
+                      const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                      const Eigen::Matrix3d& R, const Eigen::Vector3d& t, int camera, Matrix6d& H,
+                      Vector6d& g) {
+  H.setZero();
+  g.setZero();
+  for (const auto& o : obs) {
+    const BoxTag* tag = layout.find(o.tag_id);
+    if (!o.inlier || tag == nullptr || (camera >= 0 && o.camera != camera)) continue;
+    const CameraModel& cam = cameras[static_cast<std::size_t>(o.camera)];
+    const Eigen::Matrix3d R_cw = cam.T_camera_world.linear();
+    const double fx = cam.intrinsics.fx, fy = cam.intrinsics.fy;
+    const auto corners = tag->corners_body();
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d rotated = R * corners[k];
+      const Eigen::Vector3d pc = cam.T_camera_world * (rotated + t);
+      if (pc.z() <= 1e-9) return false;
+      const double iz = 1.0 / pc.z();
+      const Eigen::Vector2d r(fx * pc.x() * iz + cam.intrinsics.cx - o.corners_px[k].x(),
+                              fy * pc.y() * iz + cam.intrinsics.cy - o.corners_px[k].y());
+      Eigen::Matrix<double, 2, 3> d_uv_d_pc;
+      d_uv_d_pc << fx * iz, 0, -fx * pc.x() * iz * iz, 0, fy * iz, -fy * pc.y() * iz * iz;
+      Eigen::Matrix<double, 2, 6> J;
+      J.leftCols<3>() = d_uv_d_pc * R_cw;
+      J.rightCols<3>() = -d_uv_d_pc * R_cw * model::skew(rotated);
+      H.noalias() += o.view_cos * J.transpose() * J;
+      g.noalias() += o.view_cos * J.transpose() * r;
+    }
+  }
+  H.diagonal().array() += 1e-9 * (1.0 + H.diagonal().array());  // keep it positive definite
+  return true;
+}
+
+}  // namespace
+
 double refine_box_pose(const std::vector<TagObservation>& obs,
                        const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
-                       int iterations, Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box) {
-  using Vector6d = Eigen::Matrix<double, 6, 1>;
-  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+                       int iterations, Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box,
+                       int camera, bool translation_only) {
   Eigen::Matrix3d R = R_world_box;
   Eigen::Vector3d t = t_world_box;
-  double rms = reprojection_rms(obs, cameras, layout, R, t);
+  double rms = reprojection_rms(obs, cameras, layout, R, t, camera);
   const double rms0 = rms;
+  Matrix6d H;
+  Vector6d g;
   for (int it = 0; it < iterations; ++it) {
-    // Perturbation: R <- exp(δθ) R, t <- t + δt (world frame); x = [δt; δθ].
-    Matrix6d H = Matrix6d::Zero();
-    Vector6d g = Vector6d::Zero();
-    for (const auto& o : obs) {
-      const BoxTag* tag = layout.find(o.tag_id);
-      if (!o.inlier || tag == nullptr) continue;
-      const CameraModel& cam = cameras[static_cast<std::size_t>(o.camera)];
-      const Eigen::Matrix3d R_cw = cam.T_camera_world.linear();
-      const double fx = cam.intrinsics.fx, fy = cam.intrinsics.fy;
-      const auto corners = tag->corners_body();
-      for (int k = 0; k < 4; ++k) {
-        const Eigen::Vector3d rotated = R * corners[k];
-        const Eigen::Vector3d pc = cam.T_camera_world * (rotated + t);
-        if (pc.z() <= 1e-9) return rms0;
-        const double iz = 1.0 / pc.z();
-        const Eigen::Vector2d r(fx * pc.x() * iz + cam.intrinsics.cx - o.corners_px[k].x(),
-                                fy * pc.y() * iz + cam.intrinsics.cy - o.corners_px[k].y());
-        Eigen::Matrix<double, 2, 3> d_uv_d_pc;
-        d_uv_d_pc << fx * iz, 0, -fx * pc.x() * iz * iz, 0, fy * iz, -fy * pc.y() * iz * iz;
-        Eigen::Matrix<double, 2, 6> J;
-        J.leftCols<3>() = d_uv_d_pc * R_cw;
-        J.rightCols<3>() = -d_uv_d_pc * R_cw * model::skew(rotated);
-        H.noalias() += o.view_cos * J.transpose() * J;
-        g.noalias() += o.view_cos * J.transpose() * r;
-      }
+    if (!normal_equations(obs, cameras, layout, R, t, camera, H, g)) return rms0;
+    Vector6d dx = Vector6d::Zero();
+    if (translation_only) {
+      dx.head<3>() = -H.topLeftCorner<3, 3>().ldlt().solve(g.head<3>());
+    } else {
+      dx = -H.ldlt().solve(g);
     }
-    H.diagonal().array() += 1e-9 * (1.0 + H.diagonal().array());  // keep it positive definite
-    const Vector6d dx = -H.ldlt().solve(g);
     if (!dx.allFinite()) break;
     const Eigen::Matrix3d R_new = exp_so3(dx.tail<3>()) * R;
     const Eigen::Vector3d t_new = t + dx.head<3>();
-    const double rms_new = reprojection_rms(obs, cameras, layout, R_new, t_new);
+    const double rms_new = reprojection_rms(obs, cameras, layout, R_new, t_new, camera);
     if (!(rms_new < rms)) break;
     const bool converged = dx.norm() < 1e-10;
     R = R_new;
@@ -296,6 +324,24 @@ double refine_box_pose(const std::vector<TagObservation>& obs,
     t_world_box = t;
   }
   return std::min(rms, rms0);
+}
+
+bool orientation_information(const std::vector<TagObservation>& obs,
+                             const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                             const Eigen::Matrix3d& R_world_box,
+                             const Eigen::Vector3d& t_world_box, int camera,
+                             Eigen::Matrix3d& information) {
+  Matrix6d H;
+  Vector6d g;
+  if (!normal_equations(obs, cameras, layout, R_world_box, t_world_box, camera, H, g)) {
+    return false;
+  }
+  // The translation is the camera's own nuisance: marginalised out (the Schur complement).
+  information = H.bottomRightCorner<3, 3>() -
+                H.bottomLeftCorner<3, 3>() *
+                    H.topLeftCorner<3, 3>().ldlt().solve(H.topRightCorner<3, 3>());
+  information = 0.5 * (information + information.transpose()).eval();
+  return information.allFinite();
 }
 
 // ---- BoxPoseEstimator ---------------------------------------------------------------------------
@@ -324,6 +370,57 @@ BoxPoseEstimate BoxPoseEstimator::estimate(const std::vector<ImageView>& images,
   BoxPoseEstimate out;
   estimate(images.data(), images.size(), timestamp_s, out);
   return out;
+}
+
+double BoxPoseEstimator::refine(Eigen::Matrix3d& R, Eigen::Vector3d& t,
+                                Eigen::Matrix3d& information) const {
+  const FusionSettings& f = settings_.fusion;
+  if (!f.refine || !f.refine_per_camera) {
+    const double rms =
+        f.refine ? refine_box_pose(observations_, cameras_, layout_, f.refine_iterations, R, t)
+                 : reprojection_rms(observations_, cameras_, layout_, R, t);
+    if (!orientation_information(observations_, cameras_, layout_, R, t, -1, information)) {
+      information.setZero();
+    }
+    return rms;
+  }
+  // Each camera's own fit from the fused pose. Their orientations are combined in the tangent
+  // space at the fused pose, each weighted by its information with that camera's translation
+  // marginalised out: a camera that sees one tag from the front knows the turn about its axis
+  // well and the tilts poorly, and says so. The error reported is each camera's at its own fit
+  // (how well the tags were found), not the cameras' disagreement (their calibration error).
+  const Eigen::Matrix3d R0 = R;
+  Eigen::Matrix3d info_sum = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  double squared_sum = 0.0;
+  int corners = 0;
+  for (std::size_t c = 0; c < cameras_.size(); ++c) {
+    const int camera = static_cast<int>(c);
+    int n = 0;
+    for (const auto& o : observations_) {
+      if (o.inlier && o.camera == camera) n += 4;
+    }
+    if (n == 0) continue;
+    Eigen::Matrix3d R_c = R0, info_c;
+    Eigen::Vector3d t_c = t;
+    const double rms =
+        refine_box_pose(observations_, cameras_, layout_, f.refine_iterations, R_c, t_c, camera);
+    if (!orientation_information(observations_, cameras_, layout_, R_c, t_c, camera, info_c)) {
+      continue;
+    }
+    info_sum += info_c;
+    weighted += info_c * model::log_rotation(R_c * R0.transpose());
+    squared_sum += n * rms * rms;
+    corners += n;
+  }
+  information = info_sum;
+  if (corners == 0) return reprojection_rms(observations_, cameras_, layout_, R, t);
+  const Eigen::Vector3d turn = info_sum.ldlt().solve(weighted);
+  if (turn.allFinite()) R = project_to_rotation(exp_so3(turn) * R0);
+  // The position from every camera at once, the orientation held: the cameras' rays cross
+  // better than one camera's depth.
+  refine_box_pose(observations_, cameras_, layout_, f.refine_iterations, R, t, -1, true);
+  return std::sqrt(squared_sum / corners);
 }
 
 void BoxPoseEstimator::estimate(const ImageView* images, std::size_t count, double timestamp_s,
@@ -398,11 +495,15 @@ void BoxPoseEstimator::estimate(const ImageView* images, std::size_t count, doub
   Eigen::Vector3d t;
   const int inliers = fuse_box_poses(observations_, settings_.fusion, R, t);
   if (inliers > 0) {
-    out.reprojection_rms_px =
-        settings_.fusion.refine
-            ? refine_box_pose(observations_, cameras_, layout_, settings_.fusion.refine_iterations,
-                              R, t)
-            : reprojection_rms(observations_, cameras_, layout_, R, t);
+    Eigen::Matrix3d information;
+    out.reprojection_rms_px = refine(R, t, information);
+    // The orientation's covariance: corner_std_px² over its information; its largest axis.
+    const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(
+                                information, Eigen::EigenvaluesOnly)
+                                .eigenvalues()
+                                .minCoeff();
+    out.orientation_std_rad = smallest > 0.0 ? settings_.fusion.corner_std_px / std::sqrt(smallest)
+                                             : std::numeric_limits<double>::infinity();
     std::vector<bool> seen(cameras_.size(), false);
     for (const auto& o : observations_) {
       if (o.inlier) {
@@ -416,7 +517,8 @@ void BoxPoseEstimator::estimate(const ImageView* images, std::size_t count, doub
     out.position_world = t;
     out.quaternion_xyzw = model::quaternion_from_rotation(R);
     out.euler_rpy = model::euler_from_rotation(R);
-    out.valid = out.reprojection_rms_px <= settings_.fusion.max_reprojection_rms_px;
+    out.valid = out.reprojection_rms_px <= settings_.fusion.max_reprojection_rms_px &&
+                out.orientation_std_rad <= settings_.fusion.max_orientation_std_rad;
   } else {
     out.tags_rejected = static_cast<int>(observations_.size());
   }

@@ -23,7 +23,19 @@ from .. import settings, vision
 from ..tags import face_tags
 from .sensor_models import FrameLatency, perturbed_camera
 
-__all__ = ["SensingFeed"]
+__all__ = ["SensingFeed", "plant_and_believed_cameras"]
+
+
+def plant_and_believed_cameras(plant, config: Mapping) -> tuple[dict, list]:
+    """The plant's cameras as it renders them (name → ``vision.CameraModel``) and, in the same
+    order, the ones the estimator is given: each drawn a little off by the calibration error
+    (``camera.calibration_*``), from a generator seeded by ``sim.seed``."""
+    cfg = plant.config
+    views = plant.camera_views()
+    cameras = {n: vision.camera_model(views[n], cfg.camera_width, cfg.camera_height)
+               for n in views}
+    rng = np.random.default_rng([int(config["sim.seed"]), 0xCA1])
+    return cameras, [perturbed_camera(c, config, rng) for c in cameras.values()]
 
 
 class SensingFeed:
@@ -33,13 +45,8 @@ class SensingFeed:
         self.plant = plant
         self.channel = channel  # pivotcpp.experiments.faults.SensorChannel: image faults, noise
         cfg = plant.config
-        views = plant.camera_views()
-        self.names = list(views)
-        cameras = [vision.camera_model(views[n], cfg.camera_width, cfg.camera_height)
-                   for n in self.names]
-        self.cameras = dict(zip(self.names, cameras))  # the true ones (the plant renders them)
-        rng = np.random.default_rng([int(config["sim.seed"]), 0xCA1])
-        believed = [perturbed_camera(c, config, rng) for c in cameras]  # calibration error
+        self.cameras, believed = plant_and_believed_cameras(plant, config)
+        self.names = list(self.cameras)  # self.cameras: the true ones (the plant renders them)
         layout = vision.layout_from_face_tags(face_tags(cfg.box_size))
         self.estimator = vision.BoxPoseEstimator(layout, believed,
                                                  settings.estimator_settings(config))

@@ -18,6 +18,9 @@ constexpr double deg_to_rad(double deg) noexcept { return deg * (3.1415926535897
 /// [v×]: skew(v) * a == v.cross(a).
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) noexcept;
 
+/// The rotation vector (axis × angle, rad, angle in [0, π]) of a rotation matrix: SO(3)'s log.
+Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) noexcept;
+
 /// R_world_body = Rz(yaw) Ry(pitch) Rx(roll) for euler = [roll, pitch, yaw] (rad).
 Eigen::Matrix3d rotation_from_euler(const Eigen::Vector3d& euler) noexcept;
 

@@ -17,13 +17,16 @@
 //      whose alternative is close switches to it (the planar ambiguity); tags beyond the
 //      thresholds are outliers; the inliers' weighted mean (chordal mean of the rotations, then
 //      once more against that mean) is the fused pose;
-//   3. refinement (refine_box_pose): Gauss–Newton on the reprojection error of every inlier
-//      corner in every camera at once, started from the fused pose (kept only if it lowers the
-//      error).
+//   3. refinement (refine_box_pose): Gauss–Newton on the reprojection error of the inlier
+//      corners, started from the fused pose (kept only if it lowers the error): each camera on
+//      its own, the cameras' orientations averaged (weighted by their information), then the
+//      position fitted to every camera with that orientation held (refine_per_camera, the
+//      default); or every camera at once.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -85,10 +88,23 @@ struct FusionSettings {
   /// Tags seen more obliquely than acos(min_view_cos) from their normal are not used (their
   /// corners are poorly localised). 0.15 ≈ 81°.
   double min_view_cos = 0.15;
-  bool refine = true;  ///< stage 3, the joint reprojection refinement
+  bool refine = true;  ///< stage 3, the reprojection refinement
   int refine_iterations = 10;
+  /// Stage 3 camera by camera, the cameras' refined orientations averaged (each weighted by its
+  /// information, orientation_information) and the position fitted to every camera with it
+  /// held, instead of one fit of both to every camera at once. A camera whose
+  /// calibrated pose is a millimetre off its true one sees the box shifted, not turned; one
+  /// rigid fit to several such cameras turns the box to reconcile them (0.4–0.8° here where
+  /// each camera alone is within 0.3°, docs/vision.md).
+  bool refine_per_camera = true;
   /// An estimate whose final reprojection RMS exceeds this is reported invalid.
   double max_reprojection_rms_px = 3.0;
+  /// The standard deviation of a detected corner's position (px, each image axis): scales the
+  /// orientation's information into BoxPoseEstimate::orientation_std_rad.
+  double corner_std_px = 0.5;
+  /// An estimate whose orientation_std_rad exceeds this is reported invalid: e.g. one small tag
+  /// seen from the front, whose tilts are poorly determined (docs/vision.md).
+  double max_orientation_std_rad = 0.0262;  // 1.5°
 
   void validate() const;
 };
@@ -122,6 +138,10 @@ struct BoxPoseEstimate {
   int tags_rejected = 0;  ///< outliers (too oblique ones are not counted)
   int cameras_used = 0;   ///< cameras with at least one inlier
   double reprojection_rms_px = 0.0;
+  /// The orientation's standard deviation about its worst-determined axis, rad:
+  /// FusionSettings::corner_std_px over the square root of the orientation's information
+  /// (orientation_information; per camera: their sum). Infinite: undetermined.
+  double orientation_std_rad = 0.0;
   double detect_time_s = 0.0;  ///< detection (incl. grey conversion), all cameras
   double total_time_s = 0.0;   ///< detection + poses + fusion + refinement
 };
@@ -131,17 +151,31 @@ struct BoxPoseEstimate {
 int fuse_box_poses(std::vector<TagObservation>& observations, const FusionSettings& settings,
                    Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box);
 
-/// Stage 3: Gauss–Newton on the reprojection error of the inliers' corners in all cameras, from
-/// (R, t). Residuals of a tag are weighted by its view_cos. Returns the final RMS reprojection
-/// error (px) of the returned pose; (R, t) are left unchanged if the refinement does not lower it.
+/// Stage 3: Gauss–Newton on the reprojection error of the inliers' corners, from (R, t): in every
+/// camera, or only in camera `camera` (>= 0); translation_only: R is held. Residuals of a tag are
+/// weighted by its view_cos. Returns the final RMS reprojection error (px) of the returned pose;
+/// (R, t) are left unchanged if the refinement does not lower it.
 double refine_box_pose(const std::vector<TagObservation>& observations,
                        const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
-                       int iterations, Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box);
+                       int iterations, Eigen::Matrix3d& R_world_box, Eigen::Vector3d& t_world_box,
+                       int camera = -1, bool translation_only = false);
 
-/// RMS reprojection error (px) of the inliers' corners at a box pose.
+/// The information (inverse covariance, px⁻² rad⁻² up to the corners' noise) of the box's
+/// orientation seen by camera `camera` (>= 0; or every camera) at (R, t), in the world frame of
+/// the perturbation R <- exp(δθ) R, with the translation marginalised out (the Schur complement
+/// of the Gauss–Newton normal matrix). False if a corner is behind its camera.
+bool orientation_information(const std::vector<TagObservation>& observations,
+                             const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
+                             const Eigen::Matrix3d& R_world_box,
+                             const Eigen::Vector3d& t_world_box, int camera,
+                             Eigen::Matrix3d& information);
+
+/// RMS reprojection error (px) of the inliers' corners at a box pose: in every camera, or only
+/// in camera `camera` (>= 0).
 double reprojection_rms(const std::vector<TagObservation>& observations,
                         const std::vector<CameraModel>& cameras, const BoxTagLayout& layout,
-                        const Eigen::Matrix3d& R_world_box, const Eigen::Vector3d& t_world_box);
+                        const Eigen::Matrix3d& R_world_box, const Eigen::Vector3d& t_world_box,
+                        int camera = -1);
 
 struct BoxEstimatorSettings {
   TagDetectorSettings detector;
@@ -180,6 +214,11 @@ class BoxPoseEstimator {
   const BoxEstimatorSettings& settings() const noexcept { return settings_; }
 
  private:
+  /// Stage 3 on the inliers of observations_ (FusionSettings::refine, refine_per_camera); returns
+  /// the RMS reprojection error (px): of the pose left in (R, t), or, per camera, of each
+  /// camera's corners at that camera's own fit; `information` is the orientation's there.
+  double refine(Eigen::Matrix3d& R, Eigen::Vector3d& t, Eigen::Matrix3d& information) const;
+
   BoxTagLayout layout_;
   std::vector<CameraModel> cameras_;
   BoxEstimatorSettings settings_;
