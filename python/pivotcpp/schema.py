@@ -279,8 +279,9 @@ SCHEMA: dict[str, Key] = {
                                   "from every later one"),
     "sensing.vision_blend_s": Key("float", "a camera sample corrects the hands-carried "
                                   "orientation by the share 1 - exp(-dt / this) of the "
-                                  "discrepancy (dt: since the previous sample); 0: every sample "
-                                  "resets it", "s", ge=0.0),
+                                  "discrepancy (dt: since the previous sample), all of it from "
+                                  "a detection to the end of the edge it came in; 0: every "
+                                  "sample resets it", "s", ge=0.0),
     "sensing.vision_snap_deg": Key("float", "a discrepancy this large is taken whole (the box "
                                    "turned in the grip)", "deg", gt=0.0),
     "sensing.vision_confirm_deg": Key("float", "a camera sample this far from the hands-carried "

@@ -56,6 +56,7 @@ EstimatorSettings settings() {
   s.omega_filter_s = 0.0;  // unfiltered: the known answers below are exact
   s.force_filter_s = 0.05;
   s.vision_confirm_rad = 0.0;  // every sample used as it comes (confirmation: its own test)
+  s.vision_blend_s = 0.0;      // every sample resets the orientation (blending: its own test)
   return s;
 }
 
@@ -202,7 +203,7 @@ TEST(StateEstimator, CameraSamplesAreBlendedInUnlessTheBoxTurnedInTheGrip) {
   turned.quaternion = xyzw(rot(Vector3d::UnitY(), 3.0 * kDeg));
   ASSERT_TRUE(est.update(0.2, turned, w.hand_p, w.pivot(), w.zero, w.zero));
   EXPECT_LT(angle_between(est.rotation(), rot(Vector3d::UnitY(), 3.0 * kDeg)), 1e-9);
-  // vision_blend_s = 0: every sample resets the orientation (the default).
+  // vision_blend_s = 0: every sample resets the orientation.
   s.vision_blend_s = 0.0;
   StateEstimator reset(s);
   ASSERT_TRUE(reset.start(0.0, w.vision(0.0), w.hand_p));
@@ -459,6 +460,38 @@ TEST(ControllerSensing, AForceResidualAfterTheDelayFlagsADisturbance) {
   EXPECT_EQ(c.walker().disturbance_cause(), pivot::graph::Cause::kForce);
 }
 
+// Blended camera samples (vision_blend_s = 10 s): before any detection a sample 1° off the
+// estimate barely moves it; after a force detection, within the edge it came in, the same
+// sample is taken whole (the balls may have slid: the grip is not believed over the cameras).
+TEST(ControllerSensing, AfterADetectionTheCamerasAreBelievedWhole) {
+  ControllerSettings s = sensing_settings();
+  s.graph.detection_start_delay_s = 0.3;
+  s.sensing.vision_blend_s = 10.0;
+  Controller c(s);
+  c.start(sensing_sensors(s, 0.0), pivot::graph::WalkTarget{});
+  pivot::runtime::Command command;
+  const Matrix3d off = rot(Vector3d::UnitX(), 1.0 * kDeg);
+  Matrix3d seen_last = Matrix3d::Identity();
+  // The cameras see the box where the plan has it, turned by `turn`.
+  auto tick = [&](double t, const Matrix3d& turn, double extra_n) {
+    Sensors in = sensing_sensors(s, t);
+    seen_last = turn * pivot::model::rotation_from_euler(command.euler_reference);
+    in.vision.quaternion = xyzw(seen_last);
+    for (int i = 0; i < 2; ++i) in.hand_force[i].z() = command.hand[i].force.z() + extra_n;
+    c.tick(in, command);
+  };
+  for (int k = 1; k <= 40; ++k) tick(0.01 * k, Matrix3d::Identity(), 0.0);
+  const Matrix3d before = c.estimator().rotation();
+  tick(0.41, off, 0.0);
+  ASSERT_FALSE(c.walker().disturbed()) << static_cast<int>(c.walker().disturbance_cause());
+  EXPECT_LT(angle_between(c.estimator().rotation(), before), 0.01 * kDeg);
+  for (int k = 42; k <= 60; ++k) tick(0.01 * k, Matrix3d::Identity(), 6.0);
+  ASSERT_TRUE(c.walker().disturbed());
+  EXPECT_EQ(c.walker().disturbance_cause(), pivot::graph::Cause::kForce);
+  tick(0.61, off, 6.0);
+  EXPECT_LT(angle_between(c.estimator().rotation(), seen_last), 1e-6);
+}
+
 // The paper's Euler jump, against the plan: a camera sample 3° away from where the plan has the
 // box flags a vision disturbance; samples on the plan (while the plan itself turns the box by
 // more than the threshold) do not.
@@ -550,9 +583,13 @@ TEST(ControllerSensing, AForceDifferenceFlagsAndHoldsUntilQuiet) {
 // box's position comes out right. Off (contact_track_s = 0) the nominal points stay, and the
 // position estimate is off by half the slide.
 TEST(ControllerSensing, AContactPointFollowsABallThatSlidAlongItsFace) {
+  // The camera samples reset the orientation (vision_blend_s = 0). Blended (the default), the
+  // tracking follows the blended estimate, which a slide no detector sees turns with the grip
+  // (docs/sensing.md, "Where the balls touch").
   for (const double tau : {0.05, 0.0}) {  // 0.05 s: converged within the first edge (the lift)
     ControllerSettings s = sensing_settings();
     s.sensing.contact_track_s = tau;
+    s.sensing.vision_blend_s = 0.0;
     Controller c(s);
     c.start(sensing_sensors(s, 0.0), pivot::graph::WalkTarget{});
     const pivot::model::RigidBody body = pivot::model::RigidBody::make_solid_box(

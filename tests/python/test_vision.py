@@ -228,16 +228,17 @@ def test_resting_box_position_is_within_half_a_millimetre():
 
 
 def test_calibration_error_shifts_the_box_but_does_not_turn_it():
-    """The estimator's cameras drawn off by the calibration error at the keys' realistic values
-    (docs/plant.md), six draws, the resting box: refined camera by camera and averaged by
-    information, the orientation stays within 0.25°; one rigid fit to all three cameras at once
-    turns it to reconcile their errors (docs/vision.md, "Refinement")."""
+    """The estimator's cameras drawn off by the calibration error at its defaults (what a
+    checkerboard calibration leaves, docs/plant.md), six draws, the resting box: refined camera
+    by camera and averaged by information, the orientation stays within 0.25°; one rigid fit to
+    all three cameras at once turns it to reconcile their errors (docs/vision.md,
+    "Refinement")."""
     from pivotcpp import model
     from pivotcpp.experiments.sensing import plant_and_believed_cameras
 
-    realistic = ["camera.calibration_position_m=0.001", "camera.calibration_angle_deg=0.1",
-                 "camera.calibration_focal=0.002", "camera.calibration_center_px=1"]
-    config = load_config(None, realistic, overlays=("exp1",))
+    config = load_config(None, [], overlays=("exp1",))
+    assert min(config[f"camera.calibration_{k}"] for k in ("position_m", "angle_deg", "focal",
+                                                          "center_px")) > 0
     layout = vision.layout_from_face_tags(face_tags(config["box.size"]))
     errors = {True: [], False: []}
     with HandsPlant(config) as plant:
@@ -253,6 +254,7 @@ def test_calibration_error_shifts_the_box_but_does_not_turn_it():
                     [images[n] for n in cameras], 0.0)
                 assert e.valid and e.cameras_used == 3
                 R = model.rotation_from_quaternion(e.quaternion)
-                errors[per_camera].append(np.degrees(np.linalg.norm(model.log_rotation(R @ truth.T))))
+                turn = model.log_rotation(R @ truth.T)
+                errors[per_camera].append(np.degrees(np.linalg.norm(turn)))
     assert max(errors[True]) < 0.25, errors
     assert np.mean(errors[False]) > np.mean(errors[True]) + 0.2, errors

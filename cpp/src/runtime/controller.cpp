@@ -120,6 +120,7 @@ void Controller::start(const Sensors& sensors, const graph::WalkTarget& target) 
   t_start_ = t_prev_ = sensors.t_s;
   vision_detecting_ = force_detecting_ = false;
   load_changed_ = false;
+  disturbed_node_ = -1;
   load_n_[0] = load_n_[1] = 0.0;
   const Eigen::Vector3d euler = model::euler_from_quaternion(box_quaternion_);
   check(!(std::abs(euler.x()) > 0.05 || std::abs(euler.y()) > 0.05), kStart,
@@ -486,8 +487,13 @@ void Controller::detect(const Sensors& s) noexcept {
     load_changed_ = true;
   }
   force_detecting_ = force_hit;
-  // While a disturbance is under way the cameras are believed whole.
-  if (force_hit || vision_detecting_ || walker_.holding()) estimator_.request_snap();
+  // From a detection to the end of the edge it came in, the cameras are believed whole: the
+  // balls may have slid, and the grip under-reports what the box did until it is set down.
+  if (force_hit || vision_detecting_ || walker_.holding()) {
+    disturbed_node_ = walker_.current_node();
+  }
+  if (disturbed_node_ >= 0 && walker_.current_node() != disturbed_node_) disturbed_node_ = -1;
+  if (disturbed_node_ >= 0) estimator_.request_snap();
 }
 
 void Controller::arm_commands(const Sensors& s, Command& command) noexcept {

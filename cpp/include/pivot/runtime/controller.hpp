@@ -146,7 +146,7 @@ struct SensingSettings {
   /// The estimator's levelling at start (EstimatorSettings::level_at_start).
   bool level_at_start = true;
   /// The estimator's vision correction (EstimatorSettings::vision_blend_s, vision_snap_rad).
-  double vision_blend_s = 0.0;
+  double vision_blend_s = 10.0;
   double vision_snap_rad = model::deg_to_rad(2.0);
   double vision_confirm_rad = model::deg_to_rad(3.0);  ///< EstimatorSettings::vision_confirm_rad
   /// After a force detection, the unexpected load is learnt into each hand's vertical
@@ -354,6 +354,9 @@ class Controller {
   double t_start_ = 0.0;
   bool vision_detecting_ = false, force_detecting_ = false;
   bool load_changed_ = false;  // a force detection happened: learn the load
+  // The walker's node when a detector last fired or a hold lasted: until the edge from it ends
+  // the cameras are believed whole (-1: none).
+  int disturbed_node_ = -1;
   double load_n_[2] = {0.0, 0.0};  // learnt extra vertical force of each hand, N
   double t_prev_ = 0.0;
   FaultCounters faults_{};

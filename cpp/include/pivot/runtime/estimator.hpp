@@ -49,7 +49,7 @@ struct EstimatorSettings {
   /// snap was requested (request_snap: the controller does while a detector fires or a hold
   /// lasts, the balls may have slid) or when vision_blend_s is 0. The hands' kinematics are precise from tick to tick; the cameras'
   /// calibration error is not, and moves with the box's pose (docs/sensing.md).
-  double vision_blend_s = 0.0;
+  double vision_blend_s = 10.0;
   double vision_snap_rad = model::deg_to_rad(2.0);
   /// A sample this far (or more) from the grip-carried orientation is held back until the
   /// next one: used (whole) if that one agrees with it within the same angle, dropped as an
