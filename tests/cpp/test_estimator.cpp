@@ -182,7 +182,7 @@ TEST(StateEstimator, LevellingRemovesTheCamerasTiltBiasSeenAtRest) {
 TEST(StateEstimator, CameraSamplesAreBlendedInUnlessTheBoxTurnedInTheGrip) {
   // vision_blend_s = 1 s: a sample 1° off the hands-carried orientation, 0.1 s after the
   // previous one, moves the estimate by 1 - exp(-0.1) of it; one 3° off (over the 2° snap) is
-  // taken whole.
+  // taken whole, and so is one 1° off after a snap request (the controller's, on a detection).
   EstimatorSettings s = settings();
   s.vision_blend_s = 1.0;
   s.vision_snap_rad = 2.0 * kDeg;
@@ -203,6 +203,18 @@ TEST(StateEstimator, CameraSamplesAreBlendedInUnlessTheBoxTurnedInTheGrip) {
   turned.quaternion = xyzw(rot(Vector3d::UnitY(), 3.0 * kDeg));
   ASSERT_TRUE(est.update(0.2, turned, w.hand_p, w.pivot(), w.zero, w.zero));
   EXPECT_LT(angle_between(est.rotation(), rot(Vector3d::UnitY(), 3.0 * kDeg)), 1e-9);
+  const Matrix3d R3 = rot(Vector3d::UnitY(), 3.0 * kDeg), nudge = rot(Vector3d::UnitX(), kDeg);
+  est.request_snap();
+  ASSERT_TRUE(est.update(0.25, VisionSample{}, w.hand_p, w.pivot(), w.zero, w.zero));  // waits
+  VisionSample nudged = w.vision(0.3);
+  nudged.quaternion = xyzw(nudge * R3);
+  ASSERT_TRUE(est.update(0.3, nudged, w.hand_p, w.pivot(), w.zero, w.zero));
+  EXPECT_LT(angle_between(est.rotation(), nudge * R3), 1e-9);
+  VisionSample back = w.vision(0.4);  // the request was used up: blended again
+  back.quaternion = xyzw(R3);
+  ASSERT_TRUE(est.update(0.4, back, w.hand_p, w.pivot(), w.zero, w.zero));
+  EXPECT_NEAR(angle_between(est.rotation(), rot(Vector3d::UnitX(), (1.0 - share) * kDeg) * R3),
+              0.0, 1e-9);
   // vision_blend_s = 0: every sample resets the orientation.
   s.vision_blend_s = 0.0;
   StateEstimator reset(s);
@@ -212,29 +224,6 @@ TEST(StateEstimator, CameraSamplesAreBlendedInUnlessTheBoxTurnedInTheGrip) {
   s.vision_blend_s = -1.0;
   EXPECT_NE(throw_message([&] { StateEstimator bad(s); }).find("vision_blend_s"),
             std::string::npos);
-}
-
-TEST(StateEstimator, ASnapRequestTakesTheNextSampleWhole) {
-  // A disturbance under way (the controller's detection): the next sample is taken whole even
-  // though it is under the snap angle; the one after it is blended again.
-  EstimatorSettings s = settings();
-  s.vision_blend_s = 10.0;
-  s.vision_snap_rad = 2.0 * kDeg;
-  StateEstimator est(s);
-  World w;
-  w.place(s);
-  ASSERT_TRUE(est.start(0.0, w.vision(0.0), w.hand_p));
-  est.request_snap();
-  ASSERT_TRUE(est.update(0.05, VisionSample{}, w.hand_p, w.pivot(), w.zero, w.zero));  // no sample
-  VisionSample off = w.vision(0.1);
-  off.quaternion = xyzw(rot(Vector3d::UnitX(), 1.0 * kDeg));
-  ASSERT_TRUE(est.update(0.1, off, w.hand_p, w.pivot(), w.zero, w.zero));
-  EXPECT_LT(angle_between(est.rotation(), rot(Vector3d::UnitX(), 1.0 * kDeg)), 1e-9);
-  VisionSample back = w.vision(0.2);  // 1° back, blended: the estimate barely moves
-  ASSERT_TRUE(est.update(0.2, back, w.hand_p, w.pivot(), w.zero, w.zero));
-  const double share = 1.0 - std::exp(-0.1 / 10.0);
-  EXPECT_NEAR(angle_between(est.rotation(), rot(Vector3d::UnitX(), (1.0 - share) * kDeg)), 0.0,
-              1e-9);
 }
 
 TEST(StateEstimator, AFarSampleWaitsForTheNextOneToConfirmIt) {

@@ -46,9 +46,10 @@ struct EstimatorSettings {
   /// How a vision sample corrects the grip-carried orientation: by the share
   /// 1 − exp(−Δt/vision_blend_s) of the discrepancy (Δt: since the previous sample), or all of
   /// it when the discrepancy is vision_snap_rad or more (the box turned in the grip), when a
-  /// snap was requested (request_snap: the controller does while a detector fires or a hold
-  /// lasts, the balls may have slid) or when vision_blend_s is 0. The hands' kinematics are precise from tick to tick; the cameras'
-  /// calibration error is not, and moves with the box's pose (docs/sensing.md).
+  /// snap was requested (request_snap: the controller asks from a detection to the end of the
+  /// edge it came in, the balls may have slid) or when vision_blend_s is 0. The hands'
+  /// kinematics are precise from tick to tick; the cameras' calibration error is not, and moves
+  /// with the box's pose (docs/sensing.md, "Blending").
   double vision_blend_s = 10.0;
   double vision_snap_rad = model::deg_to_rad(2.0);
   /// A sample this far (or more) from the grip-carried orientation is held back until the
@@ -86,7 +87,7 @@ class StateEstimator {
   /// update on: the controller's contact tracking (SensingSettings::contact_track_s). i is 0 or
   /// 1; anything else, or a point that is not finite, is ignored.
   void set_contact_body(int i, const Eigen::Vector3d& point) noexcept;
-  /// The next camera sample is taken whole (no blend): a disturbance is under way.
+  /// The next camera sample used is taken whole (no blend): a disturbance is under way.
   void request_snap() noexcept { snap_requested_ = true; }
   const Eigen::Vector3d& contact_body(int i) const noexcept { return settings_.contact_body[i]; }
 

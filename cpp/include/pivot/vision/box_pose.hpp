@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "pivot/model/rotation.hpp"
 #include "pivot/vision/tag_detector.hpp"
 
 namespace pivot::vision {
@@ -104,7 +105,7 @@ struct FusionSettings {
   double corner_std_px = 0.5;
   /// An estimate whose orientation_std_rad exceeds this is reported invalid: e.g. one small tag
   /// seen from the front, whose tilts are poorly determined (docs/vision.md).
-  double max_orientation_std_rad = 0.0262;  // 1.5°
+  double max_orientation_std_rad = model::deg_to_rad(1.5);
 
   void validate() const;
 };
