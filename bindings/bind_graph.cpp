@@ -140,6 +140,7 @@ void bind_graph_settings(py::module_& m) {
       .def_readwrite("detection_start_delay_s", &Settings::detection_start_delay_s)
       .def_readwrite("retarget_on_disturbance", &Settings::retarget_on_disturbance)
       .def_readwrite("hold_on_disturbance", &Settings::hold_on_disturbance)
+      .def_readwrite("reaim_held_step", &Settings::reaim_held_step)
       .def_readwrite("hold_min_s", &Settings::hold_min_s)
       .def_readwrite("hold_max_s", &Settings::hold_max_s)
       .def_readwrite("policy", &Settings::policy)

@@ -143,8 +143,11 @@ SCHEMA: dict[str, Key] = {
                                    "starts (the hands' first squeeze)", "s", ge=0.0),
     "detection.force_thr_n": Key("float", "a hand-force jump between samples of at least this is "
                                  "a disturbance (ground-truth mode)", "N", gt=0.0),
-    "detection.hold": Key("bool", "the switching controller stops where it is on the first "
-                          "detection and waits (the paper's Sec. IV-C), then runs the edge on"),
+    "detection.hold": Key("bool", "every policy stops where it is on the first detection and "
+                          "waits (the paper's Sec. IV-C), then runs the edge on"),
+    "detection.hold_reaim": Key("bool", "a swing held on a detection lands where the disturbed "
+                                "plan would (switching: in QS instead of DS), re-aimed from rest "
+                                "after the hold"),
     "detection.hold_min_s": Key("float", "a hold lasts at least this", "s", ge=0.0),
     "detection.hold_max_s": Key("float", "a hold lasts at most this (sensing: it ends earlier "
                                 "once the force residuals are back under half their "

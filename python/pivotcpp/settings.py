@@ -127,6 +127,7 @@ def graph_settings(config: Mapping, policy: str, g=None):
     g.force_jump_threshold_n = float(config["detection.force_thr_n"])
     g.detection_start_delay_s = float(config["detection.start_delay_s"])
     g.hold_on_disturbance = bool(config["detection.hold"])
+    g.reaim_held_step = bool(config["detection.hold_reaim"])
     g.hold_min_s = float(config["detection.hold_min_s"])
     g.hold_max_s = float(config["detection.hold_max_s"])
     g.policy = POLICIES[policy]

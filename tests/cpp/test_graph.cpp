@@ -252,6 +252,7 @@ TEST(GraphWalk, PaperTimesAndDistanceTarget) {
 TEST(GraphWalk, DisturbanceSwitchesDsToQsAtTheNextDecision) {
   Settings s;
   s.retarget_on_disturbance = false;
+  s.reaim_held_step = false;  // else the held step lands in QS (HeldStepLandsWhere...)
   // The jump below (9 N) comes during the first swing, 0.41 s into the walk: detect it.
   s.force_jump_threshold_n = 5.0;
   s.detection_start_delay_s = 0.0;
@@ -314,6 +315,7 @@ TEST(GraphWalk, RetargetLandsInQsAndWeightsCause) {
 TEST(GraphWalk, HoldStopsTheReferenceAndTheEdgeRunsOnFromThere) {
   Settings s;  // the switching controller, hold_on_disturbance by default
   ASSERT_TRUE(s.hold_on_disturbance);
+  s.reaim_held_step = false;  // the held step lands where it was going (HeldStepLands... below)
   Walker w{GaitGraph(s)};
   w.start(0.0, kBoxStart, 0.0, WalkTarget{4, 0.0});
   const double dt = 0.001;
@@ -371,6 +373,78 @@ TEST(GraphWalk, HoldStopsTheReferenceAndTheEdgeRunsOnFromThere) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(w.step(i).advance_m, 0.085, 1e-9) << i;
   EXPECT_EQ(w.step(0).mode, Mode::kDs);
   for (int i = 1; i < 4; ++i) EXPECT_EQ(w.step(i).mode, Mode::kQs) << "then QS: " << i;
+}
+
+// A step held on a detection lands where the disturbed plan would: for the switching
+// controller the DS landing becomes a QS one, from the held pose at rest after the hold; a
+// policy with one mode keeps its landing.
+TEST(GraphWalk, HeldStepLandsWhereTheDisturbedPlanWould) {
+  const auto held_mid_swing = [](Walker& w, double& t) {
+    w.start(0.0, kBoxStart, 0.0, WalkTarget{4, 0.0});
+    const double dt = 0.001;
+    t = 0.0;
+    while (!w.graph().edges()[w.current_edge()].is_step) w.update(t += dt);
+    while (t - w.plan_segment(0).t_start < 0.3) w.update(t += dt);  // 60 % into a DS landing
+    EXPECT_EQ(w.graph().edges()[w.current_edge()].mode, Mode::kDs);
+  };
+  Settings s;
+  ASSERT_TRUE(s.reaim_held_step);
+  {
+    Walker w{GaitGraph(s)};
+    double t = 0.0;
+    held_mid_swing(w, t);
+    const auto before = w.reference_at(t);
+    ASSERT_GT(before.euler_rate.norm(), 0.1) << "the swing is under way";
+    const double t_hold = t;
+    w.flag_disturbance(t, Cause::kForce);
+    ASSERT_TRUE(w.holding());
+    const auto& seg = w.plan_segment(0);
+    EXPECT_EQ(w.graph().edges()[seg.edge].mode, Mode::kQs) << "re-aimed at the QS landing";
+    EXPECT_TRUE(w.graph().edges()[seg.edge].is_step);
+    EXPECT_EQ(seg.rate_start.norm(), 0.0) << "from rest";
+    // 60 % done: the rest of the QS landing gets half its duration (at least).
+    const double qs_landing = w.graph().edges()[seg.edge].duration_s;
+    EXPECT_NEAR(seg.duration_s, 0.5 * qs_landing, 1e-9);
+    ASSERT_EQ(w.num_mode_switches(), 1);
+    EXPECT_EQ(w.mode_switch(0).cause, Cause::kForce);
+    EXPECT_EQ(w.mode_switch(0).to_mode, Mode::kQs);
+    // The reference holds still as with any hold, then runs on without a jump.
+    for (; t < t_hold + 0.4; t += 0.001) {
+      w.update(t);
+      ASSERT_LT((w.reference_at(t).euler - before.euler).norm(), 1e-12);
+    }
+    ASSERT_TRUE(w.release_hold(t));
+    auto prev = w.reference_at(t);
+    double max_de = 0.0;
+    for (t += 0.001; !w.done() && t < 60.0; t += 0.001) {
+      w.update(t);
+      const auto r = w.reference_at(t);
+      max_de = std::max(max_de, (r.euler - prev.euler).cwiseAbs().maxCoeff());
+      prev = r;
+    }
+    ASSERT_TRUE(w.done());
+    EXPECT_LT(max_de, 2e-3);  // per ms: continuous
+    ASSERT_EQ(w.num_steps(), 4);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_EQ(w.step(i).mode, Mode::kQs) << "the held step landed in QS, and so on: " << i;
+      EXPECT_NEAR(w.step(i).advance_m, 0.085, 1e-9) << i;
+    }
+  }
+  for (const bool one_mode : {true, false}) {  // DS only, and the switching one with it off
+    Settings other = s;
+    if (one_mode) other.policy = pivot::graph::Policy::kDsOnly;
+    else other.reaim_held_step = false;
+    Walker w{GaitGraph(other)};
+    double t = 0.0;
+    held_mid_swing(w, t);
+    const int edge = w.current_edge();
+    w.flag_disturbance(t, Cause::kForce);
+    ASSERT_TRUE(w.holding());
+    EXPECT_EQ(w.current_edge(), edge) << "lands where it was going; DS only: " << one_mode;
+    run_to_end(w, t, 0.001);
+    ASSERT_TRUE(w.done());
+    EXPECT_EQ(w.step(0).mode, Mode::kDs) << one_mode;
+  }
 }
 
 TEST(GraphWalk, HoldEndsByItselfAndOnlyTheSwitchingControllerHolds) {

@@ -61,6 +61,30 @@ def test_a_bottle_is_felt_the_graph_switches_and_the_load_is_learnt():
     assert [s.mode for s in run.steps] == ["DS", "QS"]
 
 
+@pytest.mark.parametrize("reaim", [True, False], ids=["reaimed", "landed-as-planned"])
+def test_a_bottle_felt_mid_landing_is_landed_in_qs(reaim):
+    """A 1.0 kg bottle is felt late (the residual creeps over its threshold ~0.5 s after it
+    is set, in the middle of the second swing's DS landing). Held and learnt, the swing then
+    lands where the re-planned path would, in QS, and touches down quietly; landed in DS as
+    first planned (detection.hold_reaim = false), its foot slides on touchdown."""
+    cfg = load_config(None, ["walk.steps=2", "disturbance.bottle.mass=1.0",
+                             f"detection.hold_reaim={str(reaim).lower()}"], overlays=("exp2",))
+    run = driver.run_walk(cfg, "hands", "graph", "graph")
+    (bottle,) = run.disturbances
+    assert bottle.detected_t is not None and bottle.detected_t - bottle.t > 0.3, "felt late"
+    second = run.steps[1]
+    assert second.t_start < bottle.detected_t < second.t_end, "during the second swing"
+    assert run.holds is not None and run.holds["count"] == 1
+    if reaim:
+        assert run.success, run.failure
+        assert [s.mode for s in run.steps] == ["DS", "QS"]
+        assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
+            ("DS", "QS", "force")]
+    else:
+        assert not run.success and "as it landed" in run.failure, run.failure
+        assert [s.mode for s in run.steps] == ["DS", "DS"]
+
+
 def test_without_learning_the_heavy_bottle_drags_the_box():
     """The same walk with sensing.load_adapt_s = 0: the hands sag under the unknown load and a
     corner of the box drags on the table (what the learnt load prevents)."""

@@ -319,23 +319,30 @@ void Walker::arrive(double /*t_arrival*/) noexcept {
 
 void Walker::retarget(double t) noexcept {
   const Segment c = plan_[0];
-  const Edge& e = graph_.edges()[c.edge];
-  if (!e.is_step || t <= c.t_start || t >= c.t_end()) {
+  if (!graph_.edges()[c.edge].is_step || t <= c.t_start || t >= c.t_end()) {
     replan_tail();
     return;
   }
+  Eigen::Vector3d euler, rate, accel;
+  c.evaluate(t, euler, rate, accel);
+  if (!reaim(c, t, euler, rate, accel, (t - c.t_start) / c.duration_s)) replan_tail();
+}
+
+bool Walker::reaim(const Segment& c, double t, const Eigen::Vector3d& euler,
+                   const Eigen::Vector3d& rate, const Eigen::Vector3d& accel,
+                   double done_fraction) noexcept {
+  if (!graph_.edges()[c.edge].is_step) return false;
   const Path path = graph_.best_path(c.before, disturbed_, weights_);
-  if (path.empty() || path.edges[0] == c.edge) {
-    replan_tail();
-    return;
-  }
-  // Re-aim the edge in progress from the current reference state (Ψ, Ψ̇, Ψ̈ continuous).
+  if (path.empty() || path.edges[0] == c.edge) return false;
+  // The new edge from the step's SS node, started from the given reference state (Ψ, Ψ̇, Ψ̈
+  // continuous), over what is left of it (at least kMinRetargetFraction).
   Segment seg = make_segment(path.edges[0], c.before, c.t_start, c.heading_before, c.euler_start,
                              c.pivot_vertex, c.pivot_world);
-  c.evaluate(t, seg.euler_start, seg.rate_start, seg.accel_start);
-  const double done_fraction = (t - c.t_start) / c.duration_s;
+  seg.euler_start = euler;
+  seg.rate_start = rate;
+  seg.accel_start = accel;
   seg.t_start = t;
-  seg.duration_s = std::max((1.0 - done_fraction), kMinRetargetFraction) * seg.duration_s;
+  seg.duration_s = std::max(1.0 - done_fraction, kMinRetargetFraction) * seg.duration_s;
   plan_[0] = seg;
   const Mode new_mode = graph_.edges()[seg.edge].mode;
   if (new_mode != mode_ && num_switches_ < static_cast<int>(switches_.size())) {
@@ -346,6 +353,7 @@ void Walker::retarget(double t) noexcept {
   mode_ = new_mode;
   if (open_step_ >= 0) steps_[open_step_].mode = new_mode;
   replan_tail();
+  return true;
 }
 
 void Walker::on_detection(double t, Cause cause) noexcept {
@@ -399,10 +407,17 @@ bool Walker::hold(double t_s) noexcept {
   c.euler_start = euler;
   c.rate_start.setZero();
   c.accel_start.setZero();
+  const Segment uncut = c;
   c.duration_s = std::max(old_end - from, kMinResumeS);
   c.t_start = t_s;
   const double shift = c.t_end() - old_end;
   for (int i = 1; i < plan_size_; ++i) plan_[i].t_start += shift;
+  // A step held after J_dst was latched lands where the disturbed plan would land it (QS for
+  // the switching controller): the box waits at rest, so the re-aimed swing starts at rest.
+  if (disturbed_ && settings().reaim_held_step) {
+    reaim(uncut, t_s, euler, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+          (from - uncut.t_start) / uncut.duration_s);
+  }
   holding_ = true;
   ++holds_;
   hold_start_ = hold_clock_ = t_s;

@@ -112,6 +112,11 @@ struct Settings {
   /// the edge in progress runs on from there (Walker::hold). A push is then met by hands that
   /// stand still instead of sweeping a foot it pressed onto the table across it.
   bool hold_on_disturbance = true;
+  /// A step held on a detection lands where the disturbed plan would (Walker::hold): for the
+  /// switching controller a DS landing becomes a QS one. Unlike retarget_on_disturbance the
+  /// swing is re-aimed at rest, after the hold, not while the disturbance acts. A policy that
+  /// allows one mode only never changes its landing.
+  bool reaim_held_step = true;
   double hold_min_s = 0.3;
   double hold_max_s = 1.5;
 

@@ -159,8 +159,12 @@ class Walker {
   /// Settings::hold_max_s after it began), the edge in progress runs on from that pose, at rest,
   /// to its key pose in the time it had left (at least kMinResumeS), and the plan follows. With
   /// less than kHoldAtNodeS of the edge left, the hold begins at its node instead (the key pose,
-  /// at rest), before the next edge. A hold during a hold restarts its minimum (hold_min_s), not its maximum. The switching
-  /// controller holds on the detection that latches J_dst (Settings::hold_on_disturbance).
+  /// at rest), before the next edge. A hold during a hold restarts its minimum (hold_min_s), not
+  /// its maximum. Every policy holds on the detection that latches J_dst
+  /// (Settings::hold_on_disturbance). A step (SS → DS/QS) held once J_dst is latched is re-aimed
+  /// at the disturbed plan's best edge from its SS node when that is another one
+  /// (Settings::reaim_held_step): after the hold the swing runs from the held pose, at rest, to
+  /// that edge's key pose over max(1 − done, 0.5) of its duration.
   /// Returns false (nothing changed) when not walking or t_s is not finite.
   /// Allocates nothing.
   bool hold(double t_s) noexcept;
@@ -234,6 +238,12 @@ class Walker {
   void begin_edge(const Segment& seg) noexcept;  // logs steps and mode switches
   void on_detection(double t, Cause cause) noexcept;
   void retarget(double t) noexcept;
+  // Re-aims step segment c (plan_[0] before any change) at the best edge from its SS node, from
+  // reference state (euler, rate, accel) at t, over max(1 − done_fraction, 0.5) of the new
+  // edge's duration; then re-plans the tail. False (nothing changed) when c is no step or the
+  // best edge is c's own.
+  bool reaim(const Segment& c, double t, const Eigen::Vector3d& euler, const Eigen::Vector3d& rate,
+             const Eigen::Vector3d& accel, double done_fraction) noexcept;
   void follow_hold(double t) noexcept;  // shifts the plan so that it waits until t
   void end_hold(double t) noexcept;
   Eigen::Vector3d pivot_body(int vertex) const noexcept;
