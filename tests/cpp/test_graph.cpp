@@ -68,6 +68,19 @@ void run_to_end(Walker& w, double t0, double dt, double t_max = 60.0) {
   for (double t = t0; t < t_max && !w.done(); t += dt) w.update(t);
 }
 
+// Walks on from t to the end; the largest change of any Euler angle between samples dt apart.
+double largest_euler_step_to_end(Walker& w, double t, double dt) {
+  auto prev = w.reference_at(t);
+  double largest = 0.0;
+  for (t += dt; !w.done() && t < 60.0; t += dt) {
+    w.update(t);
+    const auto r = w.reference_at(t);
+    largest = std::max(largest, (r.euler - prev.euler).cwiseAbs().maxCoeff());
+    prev = r;
+  }
+  return largest;
+}
+
 // ---- key poses: the contract's signs --------------------------------------------------------
 TEST(GraphPoses, SupportStatesMatchTheBoxGeometry) {
   const Settings s;
@@ -358,15 +371,8 @@ TEST(GraphWalk, HoldStopsTheReferenceAndTheEdgeRunsOnFromThere) {
   EXPECT_EQ(w.current_edge(), edge);
   EXPECT_NEAR(w.plan_segment(0).t_end(), old_end + (t - t_hold), 1e-9);
   EXPECT_LT((w.plan_segment(0).euler_end - key_pose).norm(), 1e-12);
-  double max_de = 0.0;
-  auto prev = w.reference_at(t);
-  EXPECT_LT((prev.euler - before.euler).norm(), 1e-12) << "no jump at the release";
-  for (t += dt; !w.done() && t < 60.0; t += dt) {
-    w.update(t);
-    const auto r = w.reference_at(t);
-    max_de = std::max(max_de, (r.euler - prev.euler).cwiseAbs().maxCoeff());
-    prev = r;
-  }
+  EXPECT_LT((w.reference_at(t).euler - before.euler).norm(), 1e-12) << "no jump at the release";
+  const double max_de = largest_euler_step_to_end(w, t, dt);
   ASSERT_TRUE(w.done());
   EXPECT_LT(max_de, 2e-3);  // per ms: continuous
   ASSERT_EQ(w.num_steps(), 4);
@@ -414,14 +420,7 @@ TEST(GraphWalk, HeldStepLandsWhereTheDisturbedPlanWould) {
       ASSERT_LT((w.reference_at(t).euler - before.euler).norm(), 1e-12);
     }
     ASSERT_TRUE(w.release_hold(t));
-    auto prev = w.reference_at(t);
-    double max_de = 0.0;
-    for (t += 0.001; !w.done() && t < 60.0; t += 0.001) {
-      w.update(t);
-      const auto r = w.reference_at(t);
-      max_de = std::max(max_de, (r.euler - prev.euler).cwiseAbs().maxCoeff());
-      prev = r;
-    }
+    const double max_de = largest_euler_step_to_end(w, t, 0.001);
     ASSERT_TRUE(w.done());
     EXPECT_LT(max_de, 2e-3);  // per ms: continuous
     ASSERT_EQ(w.num_steps(), 4);
