@@ -25,6 +25,7 @@ import warnings
 from pathlib import Path
 
 from .bench.solvers import SOLVERS
+from .experiments.sweep_draw import DEFAULT_POLICIES, POLICIES
 from .sim.plant import plant_names
 
 
@@ -277,10 +278,11 @@ def _run(args) -> int:
 
 def _add_sweep(commands) -> None:
     sweep = commands.add_parser(
-        "sweep", help="Monte Carlo trials: random disturbances, switching against DS only",
+        "sweep", help="Monte Carlo trials: random disturbances, each policy on the same draws",
         description="Walks N trials, each a random bottle or push, box mass and frictions "
-                    "(+-20 %%) drawn from (seed, trial), with the switching controller "
-                    "(walk.policy = graph) and DS only, in sensing mode (configs/exp3.toml). "
+                    "(+-20 %%) drawn from (seed, trial), with every policy of --policies "
+                    "(default: the switching controller and DS only) on the same draw, in "
+                    "sensing mode (configs/exp3.toml). "
                     "Appends DIR/trials.jsonl as trials finish and resumes from it; writes "
                     "DIR/summary.json, summary.md and success_vs_<var>.png "
                     "(docs/reliability.md).")
@@ -303,6 +305,10 @@ def _add_sweep(commands) -> None:
                        metavar="KEY=VALUE", help="override one key (TOML value); repeatable")
     sweep.add_argument("--plant", choices=RUN_PLANTS, default="hands",
                        help="the simulated robot (default hands)")
+    sweep.add_argument("--policies", default=",".join(DEFAULT_POLICIES), metavar="LIST",
+                       help="comma-separated policies every draw is walked with, the first "
+                            "paired against the others (default graph,ds; any of "
+                            f"{', '.join(POLICIES)}: docs/reliability.md)")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -322,7 +328,7 @@ def _sweep(args) -> int:
     try:
         result = run_sweep(config, plant=args.plant, trials=args.trials, seed=args.seed,
                            out_dir=args.out, workers=args.workers, ray_address=args.ray,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, policies=args.policies)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     print(result.markdown)

@@ -16,7 +16,7 @@ import pytest
 
 from fake_records import fake_record
 from pivotcpp.config import load_config
-from pivotcpp.experiments import sweep, sweep_draw
+from pivotcpp.experiments import sweep, sweep_draw, sweep_summary
 
 CHEAP = ("walk.steps=2", "camera.width=160", "camera.height=120", "camera.rate_hz=10")
 CHEAP_SETS = tuple(arg for key in CHEAP for arg in ("--set", key))
@@ -133,14 +133,14 @@ def test_resume_loses_nothing_and_repeats_nothing(resumed):
     cut = resumed.first[1]
     (rerun,) = [line for line in lines if line["trial"] == cut["trial"]]
     assert rerun["draw"] == cut["draw"]
-    for policy in sweep.POLICIES:
+    for policy in sweep.DEFAULT_POLICIES:
         assert outcome(rerun, policy) == outcome(cut, policy)
     # The new trial's draw is the one draw_trial gives it: it does not depend on N.
     (third,) = [line for line in lines if line["trial"] == 2]
     assert third["draw"] == sweep.draw_trial(1, 2, cheap_config())["draw"]
     for line in lines:
         assert line["error"] is None, line["error"]
-        for policy in sweep.POLICIES:
+        for policy in sweep.DEFAULT_POLICIES:
             assert isinstance(line[policy]["success"], bool)
             assert line[policy]["success"] == (line[policy]["failure"] is None)
             assert line[policy]["duration_s"] > 0
@@ -151,7 +151,7 @@ def test_summary_counts_what_the_trials_file_holds(resumed):
     lines = read_lines(resumed.path)
     summary = json.loads((resumed.out / sweep.SUMMARY_NAME).read_text())
     assert summary["trials"] == len(lines) == 3 and summary["seed"] == 1
-    for policy in sweep.POLICIES:
+    for policy in sweep.DEFAULT_POLICIES:
         wins = sum(line[policy]["success"] for line in lines)
         assert summary["successes"][policy] == wins
         assert summary["success_rate"][policy] == wins / 3
@@ -192,7 +192,7 @@ def test_ray_gives_the_process_pools_outcomes(resumed, tmp_path):
     for line in resumed.first:
         other = by_ray[line["trial"]]
         assert other["draw"] == line["draw"]
-        for policy in sweep.POLICIES:
+        for policy in sweep.DEFAULT_POLICIES:
             assert outcome(other, policy) == outcome(line, policy)
     assert json.loads((tmp_path / sweep.SUMMARY_NAME).read_text())["backend"] == "ray local"
 
@@ -213,7 +213,7 @@ def test_a_trial_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path):
                              progress=False, run_walk=flaky_driver)
     lines = {line["trial"]: line for line in read_lines(tmp_path / sweep.TRIALS_NAME)}
     assert sorted(lines) == [0, 1, 2]
-    for policy in sweep.POLICIES:
+    for policy in sweep.DEFAULT_POLICIES:
         assert lines[1][policy]["error"] == "RuntimeError: the plant caught fire"
     assert "the plant caught fire" in lines[1]["error"]
     for i in (0, 2):
@@ -297,3 +297,90 @@ def test_out_must_be_a_directory(tmp_path):
     proc = pivotcpp("sweep", "--trials", "1", "--out", taken, "--no-progress")
     assert proc.returncode == 2 and "not a directory" in proc.stderr
     assert taken.read_text() == "x"
+
+
+# ---- policies side by side ----------------------------------------------------------------
+
+def telling_driver(config, plant, name, policy, gui, video):
+    """A fake walk that tells, in its failure text, what it was given: the drawn keys, the
+    policy and the ablation keys. Trial k: graph always succeeds, ds fails on even trials, qs
+    on every third, graph-replan on odd ones."""
+    trial = int(name.split("_", 1)[0].removeprefix("trial"))
+    variant = name.split("_", 1)[1]
+    fails = {"graph": False, "ds": trial % 2 == 0, "qs": trial % 3 == 0,
+             "graph-replan": trial % 2 == 1}[variant]
+    told = json.dumps({key: config[key] for key in (
+        "sim.seed", "box.mass", "friction.table", "disturbance.bottle.mass",
+        "disturbance.push.force", "walk.policy", "detection.hold", "sensing.load_adapt_s")})
+    return fake_record(name, policy, modes=["DS", "DS"], failure=told if fails else None)
+
+
+def test_every_policy_walks_the_same_draw_and_the_pairs_count_the_records(tmp_path):
+    policies = ("graph", "ds", "qs", "graph-replan")
+    result = sweep.run_sweep(cheap_config(), trials=6, seed=3, out_dir=tmp_path, workers=2,
+                             progress=False, run_walk=telling_driver,
+                             policies=",".join(policies))
+    lines = sorted(read_lines(tmp_path / sweep.TRIALS_NAME), key=lambda x: x["trial"])
+    assert [x["trial"] for x in lines] == list(range(6))
+    for x in lines:
+        draw = sweep.draw_trial(3, x["trial"], cheap_config())["overrides"]
+        for policy in policies:
+            o = x[policy]
+            if o["success"]:
+                continue
+            told = json.loads(o["failure"])
+            for key in ("sim.seed", "box.mass", "friction.table", "disturbance.bottle.mass",
+                        "disturbance.push.force"):
+                assert told[key] == draw[key], (policy, key)  # the same draw for every policy
+            assert told["walk.policy"] == sweep.POLICIES[policy].walk_policy
+            ablated = policy == "graph-replan"
+            assert told["detection.hold"] is not ablated
+            assert (told["sensing.load_adapt_s"] == 0.0) is ablated
+    summary = result.summary
+    assert summary["policies"] == list(policies)
+    expected = {"graph": 6, "ds": 3, "qs": 4, "graph-replan": 3}
+    assert summary["successes"] == expected
+    for policy in policies:
+        assert summary["successes"][policy] == sum(x[policy]["success"] for x in lines)
+    pairs = {p["b"]: p for p in summary["paired"]}
+    assert set(pairs) == {"ds", "qs", "graph-replan"}
+    for other, pair in pairs.items():
+        assert pair["a"] == "graph" and pair["only_b"] == 0
+        assert pair["only_a"] == 6 - expected[other]
+        assert pair["p_value"] == pytest.approx(sweep_summary.mcnemar_exact(pair["only_a"], 0))
+    text = (tmp_path / "summary.md").read_text()
+    assert "QS only" in text and "switching: re-plan only" in text and "McNemar" in text
+
+
+def test_the_exact_mcnemar_test_is_scipys_binomial_test():
+    from scipy.stats import binomtest
+
+    assert sweep_summary.mcnemar_exact(0, 0) == 1.0
+    assert sweep_summary.mcnemar_exact(5, 0) == pytest.approx(2 / 32)
+    for a, b in ((10, 2), (3, 9), (7, 7), (0, 1), (20, 4), (1, 30)):
+        expected = binomtest(min(a, b), a + b, 0.5).pvalue
+        assert sweep_summary.mcnemar_exact(a, b) == pytest.approx(expected, rel=1e-12), (a, b)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("graph,dss", "unknown policy 'dss'"),
+    ("graph,ds,graph", "graph given twice"),
+    (" , ", "no policy given"),
+])
+def test_a_bad_policy_list_is_refused_naming_the_choices(tmp_path, text, fragment):
+    proc = pivotcpp("sweep", "--trials", "1", "--out", tmp_path, "--policies", text,
+                    "--no-progress")
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert fragment in line, line
+    if "unknown" in fragment:
+        assert "graph-replan" in line  # the choices are listed
+    assert not (tmp_path / sweep.TRIALS_NAME).exists()
+
+
+def test_a_sweep_does_not_resume_with_other_policies(tmp_path):
+    sweep.run_sweep(cheap_config(), trials=2, seed=0, out_dir=tmp_path, workers=1,
+                    progress=False, run_walk=telling_driver)
+    with pytest.raises(sweep.SweepError, match="another configuration"):
+        sweep.run_sweep(cheap_config(), trials=2, seed=0, out_dir=tmp_path, workers=1,
+                        progress=False, run_walk=telling_driver, policies="graph,ds,qs")

@@ -1,14 +1,15 @@
 """Monte Carlo sweeps (``pivotcpp sweep``, docs/reliability.md): many walks on random
-disturbances, frictions and masses, the switching controller beside DS only.
+disturbances, frictions and masses, each policy on the same draws.
 
 Trial i of a sweep with seed S draws its disturbance and its plant from
 ``numpy.random.default_rng((S, i))`` (``draw_trial``): the draw depends on (S, i) and the
 configuration's nominal values only, never on the number of trials or the order they run in.
 Each trial has one disturbance, a bottle or a push (even odds), and the box's mass and both
 frictions scaled by up to +-20 % (and sensor noise when the build has the ``noise.*`` keys).
-``run_trial`` walks the same draw twice through the lockstep driver
-(pivotcpp.experiments.driver.run_walk): ``walk.policy = "graph"`` (DS or QS, switching on a
-detection) and ``"ds"`` (DS only); the plant's verdict is the outcome.
+``run_trial`` walks the same draw once per policy through the lockstep driver
+(pivotcpp.experiments.driver.run_walk): by default ``graph`` (DS or QS, switching on a
+detection) and ``ds`` (DS only); ``--policies`` picks any of ``sweep_draw.POLICIES``, QS only
+and the switching controller's ablations included. The plant's verdict is the outcome.
 
 ``run_sweep`` runs the trials on a local process pool (one PyBullet client per process) or as
 Ray tasks, appends one JSON line per finished trial to DIR/trials.jsonl (flushed and fsynced),
@@ -35,6 +36,7 @@ from typing import Any
 
 from ..config import Config
 from .sweep_draw import (
+    DEFAULT_POLICIES,
     DRAW_VARIABLES,
     PLOTTED,
     POLICIES,
@@ -44,6 +46,7 @@ from .sweep_draw import (
     config_digest,
     draw_trial,
     noise_available,
+    parse_policies,
 )
 from .sweep_summary import (
     plot_success_vs,
@@ -54,9 +57,9 @@ from .sweep_summary import (
     wilson_interval,
 )
 
-__all__ = ["DRAW_VARIABLES", "POLICIES", "SUMMARY_NAME", "TRIALS_NAME", "SweepError",
-           "SweepResult", "draw_trial", "noise_available", "read_trials", "run_sweep",
-           "run_trial", "summarize", "wilson_interval"]
+__all__ = ["DEFAULT_POLICIES", "DRAW_VARIABLES", "POLICIES", "SUMMARY_NAME", "TRIALS_NAME",
+           "SweepError", "SweepResult", "draw_trial", "noise_available", "parse_policies",
+           "read_trials", "run_sweep", "run_trial", "summarize", "wilson_interval"]
 
 # ---- the trial --------------------------------------------------------------------------------
 
@@ -88,7 +91,8 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     its policy's place (and the line's ``"error"``), so that one bad draw cannot stop a sweep.
 
     task: {"index", "seed", "plant", "digest", "config" (flat {key: value}), "draw",
-    "overrides", "run_walk" (None: the driver's)}."""
+    "overrides", "policies" (names in POLICIES; default DEFAULT_POLICIES), "run_walk" (None:
+    the driver's)}. Every policy walks the same draw: the same overrides, the same sim.seed."""
     started = time.monotonic()
     run_walk = task.get("run_walk")
     if run_walk is None:
@@ -96,12 +100,14 @@ def run_trial(task: Mapping[str, Any]) -> dict[str, Any]:
     line: dict[str, Any] = {"trial": task["index"], "seed": task["seed"], "plant": task["plant"],
                             "config_digest": task["digest"], "draw": task["draw"]}
     errors = []
-    for policy in POLICIES:
+    for policy in task.get("policies", DEFAULT_POLICIES):
+        variant = POLICIES[policy]
         t0 = time.monotonic()
         try:
-            config = Config(task["config"]).replace({**task["overrides"], "walk.policy": policy})
-            run = run_walk(config, task["plant"], f"trial{task['index']}_{policy}", policy,
-                           None, None)
+            config = Config(task["config"]).replace(
+                {**task["overrides"], **variant.keys, "walk.policy": variant.walk_policy})
+            run = run_walk(config, task["plant"], f"trial{task['index']}_{policy}",
+                           variant.walk_policy, None, None)
             line[policy] = _outcome(run, time.monotonic() - t0)
         except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
             line[policy] = {"error": _exception_text(exc), "wall_s": time.monotonic() - t0}
@@ -117,7 +123,7 @@ def _crashed_line(task: Mapping[str, Any], text: str) -> dict[str, Any]:
     """The line of a trial whose worker process died under it (no Python exception to catch)."""
     line = {"trial": task["index"], "seed": task["seed"], "plant": task["plant"],
             "config_digest": task["digest"], "draw": task["draw"]}
-    for policy in POLICIES:
+    for policy in task.get("policies", DEFAULT_POLICIES):
         line[policy] = {"error": text, "wall_s": 0.0}
     line.update(error=text, wall_s=0.0, finished_at=datetime.datetime.now(
         datetime.timezone.utc).isoformat(timespec="seconds"))
@@ -322,23 +328,27 @@ class SweepResult:
 
 def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
               out_dir: str | Path, workers: int | None = None, ray_address: str | None = None,
-              progress: bool = True, run_walk: Callable | None = None) -> SweepResult:
+              progress: bool = True, run_walk: Callable | None = None,
+              policies: tuple[str, ...] | str = DEFAULT_POLICIES) -> SweepResult:
     """Runs trials 0..trials-1 of the sweep (seed, config, plant) that DIR/trials.jsonl does not
     hold yet, appending each as it finishes, then writes the summary and the plots.
 
     config: the base configuration (the sweep sets the drawn keys and walk.policy per walk).
     workers: local processes (default os.cpu_count()); ray_address: run as Ray tasks instead.
+    policies: the controllers every draw is walked with (names in POLICIES, or "graph,ds,qs");
+    the first is the one the others are paired against in the summary.
     run_walk: the driver (default pivotcpp.experiments.driver.run_walk); a replacement must be
     picklable by reference (a module-level function) for the process pool.
     Raises SweepError (DIR holds another sweep, Ray cannot start) before running anything."""
     if trials < 1:
         raise SweepError(f"--trials must be >= 1, got {trials}")
+    policies = parse_policies(policies if isinstance(policies, str) else ",".join(policies))
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise SweepError(f"--out {out}: exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     path = out / TRIALS_NAME
-    digest = config_digest(config, plant)
+    digest = config_digest(config, plant, policies)
     flat = config.configured()  # not config[key]: that would fix the model at the nominal box
     started = time.monotonic()
     with _locked_log(path) as log:
@@ -346,7 +356,8 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
         _check_resumable(path, done, seed, digest, plant)
         todo = [i for i in range(trials) if i not in done]
         tasks = [{"index": i, "seed": seed, "plant": plant, "digest": digest, "config": flat,
-                  "run_walk": run_walk, **draw_trial(seed, i, config)} for i in todo]
+                  "policies": policies, "run_walk": run_walk, **draw_trial(seed, i, config)}
+                 for i in todo]
         workers = max(1, workers or os.cpu_count() or 1)
         backend = f"ray {ray_address}" if ray_address is not None else f"{workers} processes"
         if tasks:
@@ -354,7 +365,8 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
                 results = _ray_results(tasks, ray_address)
             else:
                 results = _local_results(tasks, min(workers, len(tasks)))
-            with _TrialBar(trials, [done[i] for i in done if i < trials], progress) as bar, \
+            with _TrialBar(trials, [done[i] for i in done if i < trials], progress,
+                           policies) as bar, \
                     contextlib.closing(results), _terminate_as_interrupt():
                 for line in results:
                     _append(log, line)
@@ -363,14 +375,14 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
     lines = [done[i] for i in range(trials) if i in done]
     summary = summarize(lines, trials=trials, seed=seed, plant=plant, config=config,
                         digest=digest, wall_s=time.monotonic() - started, ran=len(todo),
-                        backend=backend)
+                        backend=backend, policies=policies)
     summary["ranges_absolute"] = {k: list(v) for k, v in variable_ranges(config).items()}
     files = [path]
     summary["plots"] = []
     bounds = variable_ranges(config)
     for name, label, kind in PLOTTED:
         plot = plot_success_vs(lines, name, label, kind, bounds[name],
-                               out / f"success_vs_{name}.png")
+                               out / f"success_vs_{name}.png", policies)
         if plot is not None:
             files.append(plot)
             summary["plots"].append(plot.name)
@@ -402,9 +414,11 @@ def _terminate_as_interrupt():
 
 
 class _TrialBar:
-    """A tqdm bar over trials with the running success counts of both policies."""
+    """A tqdm bar over trials with the running success counts of every policy."""
 
-    def __init__(self, total: int, done: list[dict], enabled: bool):
+    def __init__(self, total: int, done: list[dict], enabled: bool,
+                 policies: tuple[str, ...] = DEFAULT_POLICIES):
+        self.policies = policies
         self.counts = Counter()
         for line in done:
             self._count(line)
@@ -418,12 +432,12 @@ class _TrialBar:
 
     def _count(self, line: Mapping[str, Any]) -> None:
         self.counts["n"] += 1
-        for policy in POLICIES:
+        for policy in self.policies:
             self.counts[policy] += succeeded(line, policy)
 
     def _text(self) -> str:
         n = self.counts["n"]
-        return ", ".join(f"{p} {self.counts[p]}/{n}" for p in POLICIES)
+        return ", ".join(f"{p} {self.counts[p]}/{n}" for p in self.policies)
 
     def add(self, line: Mapping[str, Any]) -> None:
         self._count(line)

@@ -8,19 +8,70 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..config import SCHEMA, Config
 
-__all__ = ["DRAW_VARIABLES", "DRAW_VERSION", "NOISE_KEYS", "PLOTTED", "POLICIES", "SUMMARY_NAME",
-           "TRIALS_NAME", "SweepError", "config_digest", "draw_trial", "noise_available", "plain"]
+__all__ = ["DEFAULT_POLICIES", "DRAW_VARIABLES", "DRAW_VERSION", "NOISE_KEYS", "PLOTTED",
+           "POLICIES", "SUMMARY_NAME", "TRIALS_NAME", "SweepError", "config_digest", "draw_trial",
+           "noise_available", "parse_policies", "plain", "policy_label"]
 
 TRIALS_NAME = "trials.jsonl"
 SUMMARY_NAME = "summary.json"
-POLICIES = ("graph", "ds")  # the switching controller, and DS only
+
+
+@dataclass(frozen=True)
+class SweepPolicy:
+    """A controller a sweep walks every draw with: walk.policy and the keys that make it."""
+
+    walk_policy: str
+    keys: Mapping[str, Any]
+    label: str
+    meaning: str
+
+
+_NO_LEARNING = {"sensing.load_adapt_s": 0.0, "sensing.load_track_s": 0.0}
+# Every controller `pivotcpp sweep --policies` can walk, by name. The graph-* ablations take the
+# switching controller's answers to a detection away one at a time (docs/reliability.md).
+POLICIES: dict[str, SweepPolicy] = {
+    "graph": SweepPolicy("graph", {}, "DS + QS (switching)",
+                         "the switching controller: every answer to a detection"),
+    "ds": SweepPolicy("ds", {}, "DS only", "DS edges only (the same answers, no gait switch)"),
+    "qs": SweepPolicy("qs", {}, "QS only", "QS edges only (the same answers, no gait switch)"),
+    "graph-replan": SweepPolicy("graph", {"detection.hold": False, **_NO_LEARNING},
+                                "switching: re-plan only",
+                                "a detection re-plans to QS; no hold, no load learning"),
+    "graph-hold": SweepPolicy("graph", dict(_NO_LEARNING), "switching: re-plan + hold",
+                              "re-plan and hold (the held swing re-aimed); no load learning"),
+    "graph-noreaim": SweepPolicy("graph", {"detection.hold_reaim": False},
+                                 "switching without re-aim",
+                                 "every answer but the held swing's re-aim at QS"),
+}
+DEFAULT_POLICIES = ("graph", "ds")  # the switching controller, and DS only
+
+
+def policy_label(name: str) -> str:
+    return POLICIES[name].label
+
+
+def parse_policies(text: str) -> tuple[str, ...]:
+    """``--policies graph,ds,qs``: the names, in the order given (the first is the one the
+    others are paired against). SweepError names an unknown or repeated one."""
+    names = tuple(part.strip() for part in text.split(",") if part.strip())
+    if not names:
+        raise SweepError(f"--policies: no policy given; choose from {', '.join(POLICIES)}")
+    for name in names:
+        if name not in POLICIES:
+            raise SweepError(f"--policies: unknown policy {name!r}; choose from "
+                             f"{', '.join(POLICIES)}")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise SweepError(f"--policies: {', '.join(repeated)} given twice")
+    return names
 DRAW_VERSION = 1  # bump when draw_trial changes: a sweep written by another draw will not resume
 
 # What each trial draws, uniformly in [lo, hi] (docs/reliability.md says why these ranges). The
@@ -114,11 +165,16 @@ def plain(value: Any) -> Any:
     return value
 
 
-def config_digest(config: Config, plant: str) -> str:
+def config_digest(config: Config, plant: str,
+                  policies: Sequence[str] = DEFAULT_POLICIES) -> str:
     """What a resumed sweep must share with the one that wrote trials.jsonl: the resolved base
-    configuration, the plant, the draw (its variables and version) and whether noise applies."""
+    configuration, the plant, the draw (its variables and version), whether noise applies and
+    the policies walked (each with its keys)."""
     doc = {"config": config.as_dict(), "plant": plant, "draw_version": DRAW_VERSION,
            "variables": [list(v[:3]) for v in DRAW_VARIABLES], "noise": noise_available()}
+    if tuple(policies) != DEFAULT_POLICIES:  # the digest of a default sweep stays what it was
+        doc["policies"] = {name: [POLICIES[name].walk_policy, plain(dict(POLICIES[name].keys))]
+                           for name in policies}
     text = json.dumps(doc, sort_keys=True, allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -17,15 +17,16 @@ import numpy as np
 
 from ..config import Config
 from .sweep_draw import (
+    DEFAULT_POLICIES,
     DRAW_VARIABLES,
     NOISE_KEYS,
     PLOTTED,
-    POLICIES,
     noise_available,
+    policy_label,
 )
 
-__all__ = ["failure_reason", "plot_success_vs", "succeeded", "summarize", "summary_markdown",
-           "variable_ranges", "wilson_interval"]
+__all__ = ["failure_reason", "mcnemar_exact", "paired", "plot_success_vs", "succeeded",
+           "summarize", "summary_markdown", "variable_ranges", "wilson_interval"]
 
 _Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 
@@ -48,6 +49,32 @@ def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, flo
     return low, high
 
 
+def mcnemar_exact(only_a: int, only_b: int) -> float:
+    """The exact (binomial) McNemar test's two-sided p-value for paired outcomes: only_a trials
+    where the first policy succeeds and the second fails, only_b the other way round. Under the
+    null hypothesis (both equally good) each discordant trial is a fair coin; 1.0 without any."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    k = min(only_a, only_b)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n
+    return min(1.0, 2.0 * tail)
+
+
+def paired(lines: list[Mapping[str, Any]], policies: tuple[str, ...]) -> list[dict[str, Any]]:
+    """The first policy against each other one, on the same trials: how many only one of the two
+    carried through, and the exact McNemar p-value of that difference."""
+    first = policies[0]
+    out = []
+    for other in policies[1:]:
+        only_a = sum(succeeded(x, first) and not succeeded(x, other) for x in lines)
+        only_b = sum(succeeded(x, other) and not succeeded(x, first) for x in lines)
+        out.append({"a": first, "b": other, "trials": len(lines), "only_a": only_a,
+                    "only_b": only_b, "difference": (only_a - only_b) / len(lines)
+                    if lines else None, "p_value": mcnemar_exact(only_a, only_b)})
+    return out
+
+
 def failure_reason(outcome: Mapping[str, Any]) -> str | None:
     """A failure's reason without its numbers ("the support foot slipped # mm (> # mm)"), or
     "raised <Type>" for a walk that raised; None for a success."""
@@ -58,10 +85,10 @@ def failure_reason(outcome: Mapping[str, Any]) -> str | None:
     return re.sub(r"-?\d+(\.\d+)?", "#", outcome.get("failure") or "no reason given")
 
 
-def _rates(lines: list[Mapping[str, Any]]) -> dict[str, Any]:
+def _rates(lines: list[Mapping[str, Any]], policies: tuple[str, ...]) -> dict[str, Any]:
     n = len(lines)
     out: dict[str, Any] = {"trials": n, "success_rate": {}, "successes": {}, "wilson95": {}}
-    for policy in POLICIES:
+    for policy in policies:
         k = sum(succeeded(line, policy) for line in lines)
         out["successes"][policy] = k
         out["success_rate"][policy] = k / n if n else None
@@ -116,36 +143,41 @@ def _failed(lines: list[Mapping[str, Any]], policy: str, config: Mapping[str, An
 
 
 def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: str,
-              config: Config, digest: str, wall_s: float, ran: int, backend: str
-              ) -> dict[str, Any]:
+              config: Config, digest: str, wall_s: float, ran: int, backend: str,
+              policies: tuple[str, ...] = DEFAULT_POLICIES) -> dict[str, Any]:
     """summary.json's document from the trial lines (trials 0..trials-1 that are done)."""
-    doc = _rates(lines)
-    doc.update(requested=trials, seed=seed, plant=plant, backend=backend)
+    doc = _rates(lines, policies)
+    doc.update(requested=trials, seed=seed, plant=plant, backend=backend,
+               policies=list(policies))
+    doc["paired"] = paired(lines, policies)
     doc["errors"] = sum(1 for line in lines if line.get("error"))
-    doc["by_kind"] = {kind: _rates([x for x in lines if x["draw"]["kind"] == kind])
+    doc["by_kind"] = {kind: _rates([x for x in lines if x["draw"]["kind"] == kind], policies)
                       for kind in ("bottle", "push")}
     doc["failures_by_reason"] = {
         policy: dict(Counter(r for r in (failure_reason(x[policy]) for x in lines)
-                             if r is not None).most_common()) for policy in POLICIES}
+                             if r is not None).most_common()) for policy in policies}
     doc["switched"] = {policy: sum(bool(x[policy].get("mode_switches")) for x in lines)
-                       for policy in POLICIES}
+                       for policy in policies}
     doc["detected"] = {policy: sum(x[policy].get("detected_t") is not None for x in lines)
-                       for policy in POLICIES}
+                       for policy in policies}
     phases: dict[str, list] = {}
     for x in lines:
         phases.setdefault(ds_phase(_magnitude(x["draw"])[1], config), []).append(x)
     order = [name for name, _ in _ds_edges(config)] + ["after"]
-    doc["by_phase"] = {phase: _rates(phases[phase]) for phase in order if phase in phases}
-    # Where the switching controller's first detection fell: a re-plan during a swing re-aims the
-    # swing in progress, one during a lift takes effect at the next node (docs/graph.md).
+    doc["by_phase"] = {phase: _rates(phases[phase], policies) for phase in order
+                       if phase in phases}
+    # Where the first policy's first detection fell: for the switching controller a detection
+    # during a swing holds it and lands it in QS, one during a lift re-plans from the next node
+    # (docs/graph.md).
     seen: dict[str, list] = {}
     for x in lines:
-        t = x["graph"].get("detected_t")
+        t = x[policies[0]].get("detected_t")
         edge = "not detected" if t is None else ds_phase(t, config)
         edge = edge.split(" ")[-1] if edge.startswith("step") else edge  # swing, lift
         seen.setdefault(edge, []).append(x)
-    doc["by_detection_edge"] = {edge: _rates(group) for edge, group in sorted(seen.items())}
-    doc["failed"] = {policy: _failed(lines, policy, config) for policy in POLICIES}
+    doc["by_detection_edge"] = {edge: _rates(group, policies)
+                                for edge, group in sorted(seen.items())}
+    doc["failed"] = {policy: _failed(lines, policy, config) for policy in policies}
     doc["ranges"] = {name: {"low": lo, "high": hi, "meaning": meaning}
                      for name, lo, hi, meaning in DRAW_VARIABLES}
     doc["drawn"] = {}
@@ -185,13 +217,16 @@ def _percent(x: float | None) -> str:
 
 
 def summary_markdown(doc: Mapping[str, Any]) -> str:
-    """summary.md: the rates with their intervals, by kind, the failure reasons, the ranges."""
-    names = {"graph": "DS + QS (switching)", "ds": "DS only"}
+    """summary.md: the rates with their intervals, by kind, the paired differences, the failure
+    reasons, the ranges."""
+    policies = tuple(doc.get("policies", DEFAULT_POLICIES))
+    first = policies[0]
+    names = {p: policy_label(p) for p in policies}
     lines = [f"Monte Carlo sweep: {doc['trials']} of {doc['requested']} trials, seed "
              f"{doc['seed']}, plant {doc['plant']} ({doc['backend']})", "",
              "| Policy | Success | 95 % interval (Wilson) | bottle trials | push trials |",
              "|---|---|---|---|---|"]
-    for policy in POLICIES:
+    for policy in policies:
         lo, hi = doc["wilson95"][policy]
         kinds = []
         for kind in ("bottle", "push"):
@@ -200,26 +235,37 @@ def summary_markdown(doc: Mapping[str, Any]) -> str:
         lines.append(f"| {names[policy]} | {doc['successes'][policy]}/{doc['trials']} = "
                      f"{_percent(doc['success_rate'][policy])} | {_percent(lo)} – "
                      f"{_percent(hi)} | {kinds[0]} | {kinds[1]} |")
-    lines += ["", f"Walks that raised: {doc['errors']} trial(s). Detections: graph "
-                  f"{doc['detected']['graph']}, ds {doc['detected']['ds']}; mode switches: graph "
-                  f"{doc['switched']['graph']}.", "", "Failures by reason:", ""]
-    for policy in POLICIES:
+    if doc.get("paired"):
+        lines += ["", f"Paired on the same trials ({names[first]} against each other policy; "
+                      f"exact McNemar test on the trials only one of the two carried):", "",
+                  "| against | only " + names[first] + " | only the other | difference | "
+                  "p-value |", "|---|---|---|---|---|"]
+        for pair in doc["paired"]:
+            diff = "—" if pair["difference"] is None else f"{100 * pair['difference']:+.1f} points"
+            lines.append(f"| {names[pair['b']]} | {pair['only_a']} | {pair['only_b']} | {diff} "
+                         f"| {pair['p_value']:.3g} |")
+    detected = ", ".join(f"{p} {doc['detected'][p]}" for p in policies)
+    switched = ", ".join(f"{p} {doc['switched'][p]}" for p in policies if doc["switched"][p])
+    lines += ["", f"Walks that raised: {doc['errors']} trial(s). Detections: {detected}; mode "
+                  f"switches: {switched or 'none'}.", "", "Failures by reason:", ""]
+    for policy in policies:
         reasons = doc["failures_by_reason"][policy]
         lines.append(f"- {names[policy]}: " + ("none" if not reasons else "; ".join(
             f"{count} × {reason}" for reason, count in reasons.items())))
-    for title, first, key in (
-            ("Success by the DS edge under way when the disturbance came (both policies walk DS "
-             "until a detection):", "edge", "by_phase"),
-            ("Success by the DS edge under way at the switching controller's first detection:",
+    columns = " | ".join(names[p] for p in policies)
+    for title, head, key in (
+            ("Success by the DS edge under way when the disturbance came (the DS walk's plan; "
+             "every policy but QS only walks DS until a detection):", "edge", "by_phase"),
+            (f"Success by the DS edge under way at {names[first]}'s first detection:",
              "detected during", "by_detection_edge")):
-        lines += ["", title, "", f"| {first} | trials | DS + QS (switching) | DS only |",
-                  "|---|---|---|---|"]
-        lines += [f"| {name} | {r['trials']} | {r['successes']['graph']} | "
-                  f"{r['successes']['ds']} |" for name, r in doc[key].items()]
-    lines += ["", "Failures of the switching controller:", "",
+        lines += ["", title, "", f"| {head} | trials | {columns} |",
+                  "|---|---|" + "---|" * len(policies)]
+        lines += [f"| {name} | {r['trials']} | " + " | ".join(
+            str(r["successes"][p]) for p in policies) + " |" for name, r in doc[key].items()]
+    lines += ["", f"Failures of {names[first]}:", "",
               "| trial | disturbance | at (s) | edge | detected (s) | modes | failure |",
               "|---|---|---|---|---|---|---|"]
-    for f in doc["failed"]["graph"]:
+    for f in doc["failed"][first]:
         unit = "kg bottle" if f["kind"] == "bottle" else "N push"
         det = "—" if f["detected_t"] is None else f"{f['detected_t']:.2f} ({f['detected_phase']})"
         lines.append(f"| {f['trial']} | {f['size']:.2f} {unit} | {f['t']:.2f} | {f['phase']} "
@@ -263,7 +309,8 @@ def variable_ranges(nominal: Mapping[str, Any]) -> dict[str, tuple[float, float]
 
 
 def plot_success_vs(lines: list[Mapping[str, Any]], name: str, label: str, kind: str | None,
-                    bounds: tuple[float, float], path: Path) -> Path | None:
+                    bounds: tuple[float, float], path: Path,
+                    policies: tuple[str, ...] = DEFAULT_POLICIES) -> Path | None:
     """success_vs_<name>.png: the binned success rate of each policy against one drawn
     variable, with Wilson 95 % bars and each bin's trial count; None if no trial drew it."""
     chosen = [x for x in lines if x["draw"].get(name) is not None
@@ -280,12 +327,13 @@ def plot_success_vs(lines: list[Mapping[str, Any]], name: str, label: str, kind:
     which = np.clip(np.digitize(values, edges) - 1, 0, len(edges) - 2)
     centres = (edges[:-1] + edges[1:]) / 2
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
-    styles = {"graph": ("tab:blue", "o", "DS + QS (switching)"),
-              "ds": ("tab:orange", "s", "DS only")}
+    colours = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+    markers = ("o", "s", "^", "v", "D", "P")
     shift = 0.06 * (edges[1] - edges[0])
     counts = np.bincount(which, minlength=len(centres))
-    for j, policy in enumerate(POLICIES):
-        colour, marker, legend = styles[policy]
+    for j, policy in enumerate(policies):
+        colour, marker = colours[j % len(colours)], markers[j % len(markers)]
+        legend = policy_label(policy)
         ok = np.asarray([succeeded(x, policy) for x in chosen], bool)
         xs, rates, lows, highs = [], [], [], []
         for b in range(len(centres)):
@@ -294,7 +342,7 @@ def plot_success_vs(lines: list[Mapping[str, Any]], name: str, label: str, kind:
                 continue
             k = int(ok[which == b].sum())
             lo, hi = wilson_interval(k, n)
-            xs.append(centres[b] + (j - 0.5) * shift)
+            xs.append(centres[b] + (j - 0.5 * (len(policies) - 1)) * shift)
             rates.append(k / n)
             lows.append(k / n - lo)
             highs.append(hi - k / n)
