@@ -25,7 +25,7 @@ import warnings
 from pathlib import Path
 
 from .bench.solvers import SOLVERS
-from .experiments.sweep_draw import DEFAULT_POLICIES, POLICIES
+from .experiments.sweep_draw import DEFAULT_POLICIES, DRAWS, POLICIES
 from .sim.plant import plant_names
 
 
@@ -309,6 +309,11 @@ def _add_sweep(commands) -> None:
                        help="comma-separated policies every draw is walked with, the first "
                             "paired against the others (default graph,ds; any of "
                             f"{', '.join(POLICIES)}: docs/reliability.md)")
+    sweep.add_argument("--draw", choices=DRAWS, default="narrow",
+                       help="what each trial draws: narrow (bottles up to 2 kg on the top's "
+                            "centre, pushes down on the hind edge; the default) or wide (any "
+                            "bottle, push, box, model error, sensors and walk: "
+                            "docs/reliability.md)")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -328,7 +333,8 @@ def _sweep(args) -> int:
     try:
         result = run_sweep(config, plant=args.plant, trials=args.trials, seed=args.seed,
                            out_dir=args.out, workers=args.workers, ray_address=args.ray,
-                           progress=not args.no_progress, policies=args.policies)
+                           progress=not args.no_progress, policies=args.policies,
+                           draw=args.draw)
     except SweepError as exc:
         raise UsageError(str(exc)) from None
     print(result.markdown)

@@ -12,11 +12,12 @@ import subprocess
 import sys
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from fake_records import fake_record
 from pivotcpp.config import load_config
-from pivotcpp.experiments import sweep, sweep_draw, sweep_summary
+from pivotcpp.experiments import sweep, sweep_draw, sweep_summary, sweep_wide
 
 CHEAP = ("walk.steps=2", "camera.width=160", "camera.height=120", "camera.rate_hz=10")
 CHEAP_SETS = tuple(arg for key in CHEAP for arg in ("--set", key))
@@ -384,3 +385,100 @@ def test_a_sweep_does_not_resume_with_other_policies(tmp_path):
     with pytest.raises(sweep.SweepError, match="another configuration"):
         sweep.run_sweep(cheap_config(), trials=2, seed=0, out_dir=tmp_path, workers=1,
                         progress=False, run_walk=telling_driver, policies="graph,ds,qs")
+
+
+# ---- the wide draw --------------------------------------------------------------------------
+
+def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
+    cfg = cheap_config()
+    draws = [sweep.draw_trial(5, i, cfg, "wide") for i in range(200)]
+    assert draws == [sweep.draw_trial(5, i, cfg, "wide") for i in range(200)]
+    assert draws[3] != sweep.draw_trial(6, 3, cfg, "wide")
+    kinds, faces, boxes, steps = set(), set(), set(), set()
+    for d in draws:
+        draw, over = d["draw"], d["overrides"]
+        kinds.add(draw["kind"])
+        boxes.add(draw["box"])
+        steps.add(over["walk.steps"])
+        believed = {b[0]: b for b in sweep_wide.BOXES}[draw["box"]]
+        # The controller believes the nominal box; the plant's is drawn around it.
+        assert over["model.box.size"] == list(believed[1])
+        assert over["model.box.mass"] == believed[2]
+        assert (over["model.friction.table"], over["model.friction.hand"]) == believed[3:]
+        assert 0.8 * believed[2] <= over["box.mass"] <= 1.2 * believed[2]
+        assert 0.7 * believed[3] <= over["friction.table"] <= 1.3 * believed[3]
+        for plant, nominal in zip(over["box.size"], believed[1]):
+            assert abs(plant - nominal) <= 0.01 + 1e-12
+        end = sweep_wide.ds_plan_end_s(cfg, over["walk.steps"])
+        size = over["box.size"]
+        if draw["kind"] == "bottle":
+            assert 0.0 < over["disturbance.bottle.mass"] <= 3.0
+            assert over["disturbance.push.force"] == 0.0
+            assert 0.6 <= over["disturbance.bottle.t"] <= end
+            r = cfg["disturbance.bottle.radius"]
+            x, y = over["disturbance.bottle.position"]
+            assert abs(x) <= size[0] / 2 - r and abs(y) <= size[1] / 2 - r  # it stands on top
+        else:
+            faces.add(draw["push_face"])
+            assert over["disturbance.bottle.mass"] == 0.0
+            assert 0.0 <= over["disturbance.push.force"] <= 60.0
+            assert 0.05 <= over["disturbance.push.duration"] <= 0.5
+            assert 0.6 <= over["disturbance.push.t"] <= end
+            # The point is on the face pushed, and the push presses into it.
+            name, normal, _, _ = {f[0]: f for f in sweep_wide.FACES}[draw["push_face"]]
+            n = np.asarray(normal, float)
+            point = np.asarray(over["disturbance.push.point"])
+            assert point @ n == pytest.approx(np.abs(n) @ np.asarray(size) / 2)
+            assert np.all(np.abs(point) <= np.asarray(size) / 2 + 1e-12)
+            yaw = np.radians(over["box.initial_yaw_deg"])
+            body = np.array([[np.cos(yaw), np.sin(yaw), 0], [-np.sin(yaw), np.cos(yaw), 0],
+                             [0, 0, 1]]) @ np.asarray(over["disturbance.push.direction"])
+            assert np.linalg.norm(body) == pytest.approx(1.0)
+            assert -body @ n >= np.cos(np.radians(60.0)) - 1e-9
+        for scale, keys in sweep_wide.SENSOR_GROUPS.items():
+            for key in keys:
+                assert over[key] == pytest.approx(cfg[key] * draw[scale])
+        # Every draw is a configuration the schema accepts.
+        cfg.replace(over)
+    assert kinds == {"bottle", "push"}
+    assert faces == {"top", "front", "back", "left", "right"}
+    assert boxes == {b[0] for b in sweep_wide.BOXES}
+    assert steps == {2, 3, 4, 5, 6}
+
+
+def test_a_wide_sweep_groups_its_failures_by_phase_and_cause(tmp_path):
+    result = sweep.run_sweep(cheap_config(), trials=4, seed=2, out_dir=tmp_path, workers=1,
+                             progress=False, run_walk=flaky_driver, draw="wide")
+    summary = result.summary
+    assert summary["draw"] == "wide" and summary["trials"] == 4
+    lines = {x["trial"]: x for x in read_lines(tmp_path / sweep.TRIALS_NAME)}
+    for i, x in lines.items():
+        assert x["draw"] == sweep.draw_trial(2, i, cheap_config(), "wide")["draw"]
+    by_phase = summary["failures_by_phase"]["ds"]
+    assert {"phase": "whole walk", "cause": "a corner dragged # mm", "trials": 3} in by_phase
+    assert {"phase": "whole walk", "cause": "raised RuntimeError", "trials": 1} in by_phase
+    assert set(summary["ranges"]) == {v[0] for v in sweep_wide.WIDE_VARIABLES}
+    assert "Failures by the phase" in (tmp_path / "summary.md").read_text()
+    # A resumed wide sweep is the same sweep; a narrow one on the same DIR is another.
+    again = sweep.run_sweep(cheap_config(), trials=4, seed=2, out_dir=tmp_path, workers=1,
+                            progress=False, run_walk=flaky_driver, draw="wide")
+    assert again.ran == 0 and again.summary["successes"] == summary["successes"]
+    with pytest.raises(sweep.SweepError, match="another configuration"):
+        sweep.run_sweep(cheap_config(), trials=4, seed=2, out_dir=tmp_path, workers=1,
+                        progress=False, run_walk=flaky_driver)
+
+
+def test_failure_kind_reads_the_phase_the_verdict_named():
+    slid = {"success": False, "failure": "the right hind foot slid 3.6 mm as it landed (> "
+            "success.touchdown_slip_tol_m = 3.0 mm), in SS_LEFT -> DS (1.20-2.07 s)"}
+    assert sweep_summary.failure_kind(slid) == (
+        "SS_LEFT -> DS", "the right hind foot slid # mm as it landed (> "
+        "success.touchdown_slip_tol_m = # mm)")
+    dragged = {"success": False, "failure": "the left front vertex dragged (not a support) "
+               "7.1 mm on the table (> success.support_slip_tol_m = 5.0 mm), in QS -> SS_LEFT "
+               "(2.00-3.41 s) at 2.75 s"}
+    phase, cause = sweep_summary.failure_kind(dragged)
+    assert phase == "QS -> SS_LEFT" and "at" not in cause.split(")")[-1]
+    assert sweep_summary.failure_kind({"success": True, "failure": None}) is None
+    assert sweep_summary.failure_kind({"error": "RuntimeError: x"}) == (
+        "whole walk", "raised RuntimeError")

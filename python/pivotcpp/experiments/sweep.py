@@ -38,26 +38,27 @@ from ..config import Config
 from .sweep_draw import (
     DEFAULT_POLICIES,
     DRAW_VARIABLES,
-    PLOTTED,
+    DRAWS,
     POLICIES,
     SUMMARY_NAME,
     TRIALS_NAME,
     SweepError,
     config_digest,
     draw_trial,
+    draw_variables,
     noise_available,
     parse_policies,
 )
 from .sweep_summary import (
     plot_success_vs,
+    plotted,
     succeeded,
     summarize,
     summary_markdown,
-    variable_ranges,
     wilson_interval,
 )
 
-__all__ = ["DEFAULT_POLICIES", "DRAW_VARIABLES", "POLICIES", "SUMMARY_NAME", "TRIALS_NAME",
+__all__ = ["DEFAULT_POLICIES", "DRAWS", "DRAW_VARIABLES", "POLICIES", "SUMMARY_NAME", "TRIALS_NAME",
            "SweepError", "SweepResult", "draw_trial", "noise_available", "parse_policies",
            "read_trials", "run_sweep", "run_trial", "summarize", "wilson_interval"]
 
@@ -329,26 +330,29 @@ class SweepResult:
 def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
               out_dir: str | Path, workers: int | None = None, ray_address: str | None = None,
               progress: bool = True, run_walk: Callable | None = None,
-              policies: tuple[str, ...] | str = DEFAULT_POLICIES) -> SweepResult:
+              policies: tuple[str, ...] | str = DEFAULT_POLICIES,
+              draw: str = "narrow") -> SweepResult:
     """Runs trials 0..trials-1 of the sweep (seed, config, plant) that DIR/trials.jsonl does not
     hold yet, appending each as it finishes, then writes the summary and the plots.
 
     config: the base configuration (the sweep sets the drawn keys and walk.policy per walk).
     workers: local processes (default os.cpu_count()); ray_address: run as Ray tasks instead.
     policies: the controllers every draw is walked with (names in POLICIES, or "graph,ds,qs");
-    the first is the one the others are paired against in the summary.
+    the first is the one the others are paired against in the summary. draw: "narrow" or
+    "wide" (docs/reliability.md, "The draw", "The wide draw").
     run_walk: the driver (default pivotcpp.experiments.driver.run_walk); a replacement must be
     picklable by reference (a module-level function) for the process pool.
     Raises SweepError (DIR holds another sweep, Ray cannot start) before running anything."""
     if trials < 1:
         raise SweepError(f"--trials must be >= 1, got {trials}")
     policies = parse_policies(policies if isinstance(policies, str) else ",".join(policies))
+    draw_variables(draw)  # SweepError naming the choices
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise SweepError(f"--out {out}: exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     path = out / TRIALS_NAME
-    digest = config_digest(config, plant, policies)
+    digest = config_digest(config, plant, policies, draw)
     flat = config.configured()  # not config[key]: that would fix the model at the nominal box
     started = time.monotonic()
     with _locked_log(path) as log:
@@ -356,7 +360,8 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
         _check_resumable(path, done, seed, digest, plant)
         todo = [i for i in range(trials) if i not in done]
         tasks = [{"index": i, "seed": seed, "plant": plant, "digest": digest, "config": flat,
-                  "policies": policies, "run_walk": run_walk, **draw_trial(seed, i, config)}
+                  "policies": policies, "run_walk": run_walk,
+                  **draw_trial(seed, i, config, draw)}
                  for i in todo]
         workers = max(1, workers or os.cpu_count() or 1)
         backend = f"ray {ray_address}" if ray_address is not None else f"{workers} processes"
@@ -375,13 +380,13 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
     lines = [done[i] for i in range(trials) if i in done]
     summary = summarize(lines, trials=trials, seed=seed, plant=plant, config=config,
                         digest=digest, wall_s=time.monotonic() - started, ran=len(todo),
-                        backend=backend, policies=policies)
-    summary["ranges_absolute"] = {k: list(v) for k, v in variable_ranges(config).items()}
+                        backend=backend, policies=policies, draw=draw)
+    shown = plotted(draw, config)
+    summary["ranges_absolute"] = {name: list(bounds) for name, _, _, bounds in shown}
     files = [path]
     summary["plots"] = []
-    bounds = variable_ranges(config)
-    for name, label, kind in PLOTTED:
-        plot = plot_success_vs(lines, name, label, kind, bounds[name],
+    for name, label, kind, bounds in shown:
+        plot = plot_success_vs(lines, name, label, kind, bounds,
                                out / f"success_vs_{name}.png", policies)
         if plot is not None:
             files.append(plot)

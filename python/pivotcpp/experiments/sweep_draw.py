@@ -15,10 +15,12 @@ from typing import Any
 import numpy as np
 
 from ..config import SCHEMA, Config
+from .sweep_wide import WIDE_VARIABLES, draw_wide
 
-__all__ = ["DEFAULT_POLICIES", "DRAW_VARIABLES", "DRAW_VERSION", "NOISE_KEYS", "PLOTTED",
-           "POLICIES", "SUMMARY_NAME", "TRIALS_NAME", "SweepError", "config_digest", "draw_trial",
-           "noise_available", "parse_policies", "plain", "policy_label"]
+__all__ = ["DEFAULT_POLICIES", "DRAWS", "DRAW_VARIABLES", "DRAW_VERSION", "NOISE_KEYS",
+           "PLOTTED", "POLICIES", "SUMMARY_NAME", "TRIALS_NAME", "SweepError", "config_digest",
+           "draw_trial", "draw_variables", "noise_available", "parse_policies", "plain",
+           "policy_label"]
 
 TRIALS_NAME = "trials.jsonl"
 SUMMARY_NAME = "summary.json"
@@ -108,19 +110,35 @@ class SweepError(ValueError):
     """A sweep that cannot start as asked (e.g. DIR holds another sweep): one line."""
 
 
+# The draws a sweep can make (--draw): the narrow one below, and the wide one (sweep_wide).
+DRAWS = ("narrow", "wide")
+
+
+def draw_variables(draw: str = "narrow") -> tuple[tuple[str, float, float, str], ...]:
+    """What a draw draws: (name, low, high, meaning) of each uniform variable, in order."""
+    if draw not in DRAWS:
+        raise SweepError(f"--draw: unknown draw {draw!r}; choose from {', '.join(DRAWS)}")
+    return WIDE_VARIABLES if draw == "wide" else DRAW_VARIABLES
+
+
 def noise_available() -> bool:
     """Whether this build's configuration has the sensor-noise keys."""
     return all(key in SCHEMA for key in NOISE_KEYS.values())
 
 
-def draw_trial(seed: int, index: int, nominal: Mapping[str, Any]) -> dict[str, Any]:
+def draw_trial(seed: int, index: int, nominal: Mapping[str, Any],
+               draw: str = "narrow") -> dict[str, Any]:
     """Trial ``index`` of the sweep with ``seed``: what it draws (``"draw"``, recorded in
     trials.jsonl) and the configuration keys that apply it (``"overrides"``).
 
     nominal: the configuration the ±20 % scales apply to (box.mass, friction.table,
-    friction.hand). The generator is seeded by (seed, index) alone, and every variable is drawn
-    in every trial (an unused one is discarded), so a trial's draw depends on nothing else."""
+    friction.hand; for the wide draw, the sensor defaults and the graph's durations). The
+    generator is seeded by (seed, index) alone, and every variable is drawn in every trial (an
+    unused one is discarded), so a trial's draw depends on nothing else. draw: "narrow" (the
+    draw below) or "wide" (sweep_wide.draw_wide)."""
     rng = np.random.default_rng((int(seed), int(index)))
+    if draw_variables(draw) is WIDE_VARIABLES:
+        return draw_wide(rng, nominal)
     kind = "bottle" if rng.random() < 0.5 else "push"
     u = rng.random(len(DRAW_VARIABLES))
     v = {name: lo + float(x) * (hi - lo) for (name, lo, hi, _), x in zip(DRAW_VARIABLES, u)}
@@ -166,12 +184,15 @@ def plain(value: Any) -> Any:
 
 
 def config_digest(config: Config, plant: str,
-                  policies: Sequence[str] = DEFAULT_POLICIES) -> str:
+                  policies: Sequence[str] = DEFAULT_POLICIES, draw: str = "narrow") -> str:
     """What a resumed sweep must share with the one that wrote trials.jsonl: the resolved base
     configuration, the plant, the draw (its variables and version), whether noise applies and
     the policies walked (each with its keys)."""
+    variables = draw_variables(draw)
     doc = {"config": config.as_dict(), "plant": plant, "draw_version": DRAW_VERSION,
-           "variables": [list(v[:3]) for v in DRAW_VARIABLES], "noise": noise_available()}
+           "variables": [list(v[:3]) for v in variables], "noise": noise_available()}
+    if draw != "narrow":  # the digest of a narrow sweep stays what it was
+        doc["draw"] = draw
     if tuple(policies) != DEFAULT_POLICIES:  # the digest of a default sweep stays what it was
         doc["policies"] = {name: [POLICIES[name].walk_policy, plain(dict(POLICIES[name].keys))]
                            for name in policies}

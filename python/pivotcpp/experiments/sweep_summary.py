@@ -21,12 +21,15 @@ from .sweep_draw import (
     DRAW_VARIABLES,
     NOISE_KEYS,
     PLOTTED,
+    draw_variables,
     noise_available,
     policy_label,
 )
+from .sweep_wide import WIDE_PLOTTED
 
-__all__ = ["failure_reason", "mcnemar_exact", "paired", "plot_success_vs", "succeeded",
-           "summarize", "summary_markdown", "variable_ranges", "wilson_interval"]
+__all__ = ["failure_kind", "failure_reason", "mcnemar_exact", "paired", "plot_success_vs",
+           "plotted", "succeeded", "summarize", "summary_markdown", "variable_ranges",
+           "wilson_interval"]
 
 _Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 
@@ -85,6 +88,23 @@ def failure_reason(outcome: Mapping[str, Any]) -> str | None:
     return re.sub(r"-?\d+(\.\d+)?", "#", outcome.get("failure") or "no reason given")
 
 
+_PHASE = re.compile(r",? in ([A-Z_]+ -> [A-Z_]+)( \([^)]*\))?( at [^,;]*)?")
+
+
+def failure_kind(outcome: Mapping[str, Any]) -> tuple[str, str] | None:
+    """(phase, cause) of a failure: the edge the verdict named ("SS_LEFT -> DS"; "whole walk"
+    when it names none, e.g. the final pose) and the reason without numbers or phase; None for
+    a success."""
+    reason = failure_reason(outcome)
+    if reason is None:
+        return None
+    if "error" in outcome:
+        return "whole walk", reason
+    found = _PHASE.search(outcome.get("failure") or "")
+    cause = _PHASE.sub("", reason).strip()
+    return (found.group(1) if found else "whole walk"), cause
+
+
 def _rates(lines: list[Mapping[str, Any]], policies: tuple[str, ...]) -> dict[str, Any]:
     n = len(lines)
     out: dict[str, Any] = {"trials": n, "success_rate": {}, "successes": {}, "wilson95": {}}
@@ -96,22 +116,22 @@ def _rates(lines: list[Mapping[str, Any]], policies: tuple[str, ...]) -> dict[st
     return out
 
 
-def ds_phase(t: float, config: Mapping[str, Any]) -> str:
+def ds_phase(t: float, config: Mapping[str, Any], steps: int | None = None) -> str:
     """The edge of the DS walk's plan under way at time t (s from the start): "start" (REST ->
     SS), "step k swing" (SS -> DS), "step k lift" (DS -> SS), "set down" (the last DS -> REST),
     "after". Both policies walk DS until a detection, so this is where a disturbance met them."""
     end = 0.0
-    for name, duration in _ds_edges(config):
+    for name, duration in _ds_edges(config, steps):
         end += duration
         if t < end:
             return name
     return "after"
 
 
-def _ds_edges(config: Mapping[str, Any]) -> list[tuple[str, float]]:
+def _ds_edges(config: Mapping[str, Any], steps: int | None = None) -> list[tuple[str, float]]:
     rest, swing, lift = (float(config[k]) for k in ("graph.rest_s", "graph.ds_swing_s",
                                                    "graph.ds_lift_s"))
-    steps = int(config["walk.steps"])
+    steps = int(config["walk.steps"]) if steps is None else int(steps)
     edges = [("start", rest)]
     for k in range(1, steps + 1):
         edges.append((f"step {k} swing", swing))
@@ -135,20 +155,23 @@ def _failed(lines: list[Mapping[str, Any]], policy: str, config: Mapping[str, An
             continue
         size, t = _magnitude(x["draw"])
         detected = o.get("detected_t")
+        steps = x["draw"].get("steps")
         out.append({"trial": x["trial"], "kind": x["draw"]["kind"], "size": size, "t": t,
-                    "phase": ds_phase(t, config), "detected_t": detected,
-                    "detected_phase": None if detected is None else ds_phase(detected, config),
+                    "phase": ds_phase(t, config, steps), "detected_t": detected,
+                    "detected_phase": None if detected is None else ds_phase(detected, config,
+                                                                             steps),
                     "modes": o.get("modes"), "failure": o.get("failure") or o.get("error")})
     return out
 
 
 def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: str,
               config: Config, digest: str, wall_s: float, ran: int, backend: str,
-              policies: tuple[str, ...] = DEFAULT_POLICIES) -> dict[str, Any]:
+              policies: tuple[str, ...] = DEFAULT_POLICIES, draw: str = "narrow"
+              ) -> dict[str, Any]:
     """summary.json's document from the trial lines (trials 0..trials-1 that are done)."""
     doc = _rates(lines, policies)
     doc.update(requested=trials, seed=seed, plant=plant, backend=backend,
-               policies=list(policies))
+               policies=list(policies), draw=draw)
     doc["paired"] = paired(lines, policies)
     doc["errors"] = sum(1 for line in lines if line.get("error"))
     doc["by_kind"] = {kind: _rates([x for x in lines if x["draw"]["kind"] == kind], policies)
@@ -156,14 +179,22 @@ def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: 
     doc["failures_by_reason"] = {
         policy: dict(Counter(r for r in (failure_reason(x[policy]) for x in lines)
                              if r is not None).most_common()) for policy in policies}
+    doc["failures_by_phase"] = {
+        policy: [{"phase": phase, "cause": cause, "trials": n} for (phase, cause), n in Counter(
+            k for k in (failure_kind(x[policy]) for x in lines) if k is not None).most_common()]
+        for policy in policies}
     doc["switched"] = {policy: sum(bool(x[policy].get("mode_switches")) for x in lines)
                        for policy in policies}
     doc["detected"] = {policy: sum(x[policy].get("detected_t") is not None for x in lines)
                        for policy in policies}
     phases: dict[str, list] = {}
     for x in lines:
-        phases.setdefault(ds_phase(_magnitude(x["draw"])[1], config), []).append(x)
-    order = [name for name, _ in _ds_edges(config)] + ["after"]
+        phases.setdefault(ds_phase(_magnitude(x["draw"])[1], config, x["draw"].get("steps")),
+                          []).append(x)
+    longest = max([int(x["draw"].get("steps") or config["walk.steps"]) for x in lines],
+                  default=int(config["walk.steps"]))
+    order = [name for name, _ in _ds_edges(config, longest)] + ["set down", "after"]
+    order = list(dict.fromkeys(order))
     doc["by_phase"] = {phase: _rates(phases[phase], policies) for phase in order
                        if phase in phases}
     # Where the first policy's first detection fell: for the switching controller a detection
@@ -172,16 +203,16 @@ def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: 
     seen: dict[str, list] = {}
     for x in lines:
         t = x[policies[0]].get("detected_t")
-        edge = "not detected" if t is None else ds_phase(t, config)
+        edge = "not detected" if t is None else ds_phase(t, config, x["draw"].get("steps"))
         edge = edge.split(" ")[-1] if edge.startswith("step") else edge  # swing, lift
         seen.setdefault(edge, []).append(x)
     doc["by_detection_edge"] = {edge: _rates(group, policies)
                                 for edge, group in sorted(seen.items())}
     doc["failed"] = {policy: _failed(lines, policy, config) for policy in policies}
     doc["ranges"] = {name: {"low": lo, "high": hi, "meaning": meaning}
-                     for name, lo, hi, meaning in DRAW_VARIABLES}
+                     for name, lo, hi, meaning in draw_variables(draw)}
     doc["drawn"] = {}
-    for name, _label, _kind in PLOTTED:
+    for name, _label, _kind, _bounds in plotted(draw, config):
         values = [x["draw"][name] for x in lines if x["draw"].get(name) is not None]
         if values:
             doc["drawn"][name] = {"min": min(values), "max": max(values), "trials": len(values)}
@@ -252,6 +283,12 @@ def summary_markdown(doc: Mapping[str, Any]) -> str:
         reasons = doc["failures_by_reason"][policy]
         lines.append(f"- {names[policy]}: " + ("none" if not reasons else "; ".join(
             f"{count} × {reason}" for reason, count in reasons.items())))
+    lines += ["", "Failures by the phase the verdict named and their cause (the most common "
+                  "first):", "", "| policy | phase | cause | trials |", "|---|---|---|---|"]
+    for policy in policies:
+        for row in doc["failures_by_phase"][policy][:8]:
+            lines.append(f"| {names[policy]} | {row['phase']} | {row['cause']} | "
+                         f"{row['trials']} |")
     columns = " | ".join(names[p] for p in policies)
     for title, head, key in (
             ("Success by the DS edge under way when the disturbance came (the DS walk's plan; "
@@ -293,6 +330,16 @@ def _bins(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
     if hi <= lo:
         hi = lo + 1.0
     return np.linspace(lo, hi, count + 1)
+
+
+def plotted(draw: str, nominal: Mapping[str, Any]
+            ) -> list[tuple[str, str, str | None, tuple[float, float]]]:
+    """The variables a draw's plots show: (name in the draw record, label, the trials it
+    applies to, the plot's range)."""
+    if draw_variables(draw) is not DRAW_VARIABLES:
+        return list(WIDE_PLOTTED)
+    bounds = variable_ranges(nominal)
+    return [(name, label, kind, bounds[name]) for name, label, kind in PLOTTED]
 
 
 def variable_ranges(nominal: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
