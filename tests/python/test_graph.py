@@ -158,6 +158,7 @@ def test_reference_over_the_horizon_is_continuous():
 def test_force_jump_switches_ds_to_qs_with_cause():
     s = graph.Settings()
     s.retarget_on_disturbance = False
+    s.reaim_held_step = False  # else the held step lands in QS (test_graph.cpp, HeldStepLands...)
     s.force_jump_threshold_n = 5.0  # the 9.8 N bottle below lands 0.41 s into the walk: detect it
     s.detection_start_delay_s = 0.0
     w = graph.Walker(graph.GaitGraph(s))
