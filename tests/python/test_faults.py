@@ -276,7 +276,7 @@ def test_the_command_line_refuses_a_fault_it_cannot_inject_in_one_line():
 
 
 def test_the_documented_fault_matrix_covers_every_fault_and_renders():
-    from pivotcpp.experiments.fault_matrix import MATRIX, matrix_markdown
+    from pivotcpp.experiments.fault_matrix import MATRIX, case_config, matrix_markdown
     from pivotcpp.experiments.faults import FAULT_KINDS
 
     keys = {s.split("=")[0] for *_, sets, _p, _r in MATRIX for s in sets}
@@ -285,6 +285,10 @@ def test_the_documented_fault_matrix_covers_every_fault_and_renders():
               "nan": "fault.nan_t", "qp": "fault.qp_t", "overrun": "fault.overrun_t"}
     assert set(prefix) == set(FAULT_KINDS)
     assert all(prefix[k] in keys for k in FAULT_KINDS)
+    # Every case is one the driver walks: --realtime refuses the cameras.
+    for name, overlays, sets, _policy, realtime in MATRIX:
+        config = case_config(overlays, sets)
+        assert not (realtime and config["sensing.enabled"]), f"{name}: the driver refuses it"
     row = {"case": "x", "policy": "graph", "realtime": False, "success": False,
            "failure": "the box tipped over", "duration_s": 1.0, "final_position_error_m": 0.002,
            "modes": ["DS"], "switches": [{"t": 1.2, "cause": "solver"}],

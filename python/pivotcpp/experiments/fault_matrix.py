@@ -41,8 +41,18 @@ MATRIX = (
      ["fault.qp_t=1.0", "fault.qp_kind=infeasible"], "ds", False),
     ("QP capped at 1 iteration, 0.5 s at 0.6 s", ("exp1",), ["fault.qp_t=0.6", "fault.qp_s=0.5"],
      "graph", False),
-    ("10 thread ticks overrun by 5 ms at 1.0 s", ("exp1",), ["fault.overrun_t=1.0"], "ds", True),
+    # --realtime runs against the plant's state (the cameras are lockstep only, docs/sensing.md).
+    ("10 thread ticks overrun by 5 ms at 1.0 s, ground truth", ("exp1",),
+     ["fault.overrun_t=1.0", "sensing.enabled=false"], "ds", True),
 )
+
+
+def case_config(overlays, sets):
+    """A MATRIX case's configuration: two steps, exp3's cameras without its push."""
+    from ..config import load_config
+
+    base = ["walk.steps=2"] + (["disturbance.push.force=0"] if "exp3" in overlays else [])
+    return load_config(None, base + list(sets), overlays=overlays)
 
 
 def run_matrix(progress: bool = True) -> list[dict]:
@@ -51,13 +61,10 @@ def run_matrix(progress: bool = True) -> list[dict]:
 
     from tqdm import tqdm
 
-    from ..config import load_config
-
     rows = []
     for name, overlays, sets, policy, realtime in tqdm(MATRIX, disable=not progress,
                                                        desc="faults", unit="walk"):
-        base = ["walk.steps=2"] + (["disturbance.push.force=0"] if "exp3" in overlays else [])
-        config = load_config(None, base + list(sets), overlays=overlays)
+        config = case_config(overlays, sets)
         wall = time.monotonic()
         run = run_walk(config, "hands", "fault", policy, realtime=realtime)
         faults = run.faults or {}
