@@ -304,11 +304,11 @@ def test_out_must_be_a_directory(tmp_path):
 
 def telling_driver(config, plant, name, policy, gui, video):
     """A fake walk that tells, in its failure text, what it was given: the drawn keys, the
-    policy and the ablation keys. Trial k: graph always succeeds, ds fails on even trials, qs
-    on every third, graph-replan on odd ones."""
+    policy and the ablation keys. Of trials 0-5: graph fails trial 5, ds the even ones, qs
+    every third, graph-replan the odd ones."""
     trial = int(name.split("_", 1)[0].removeprefix("trial"))
     variant = name.split("_", 1)[1]
-    fails = {"graph": False, "ds": trial % 2 == 0, "qs": trial % 3 == 0,
+    fails = {"graph": trial == 5, "ds": trial % 2 == 0, "qs": trial % 3 == 0,
              "graph-replan": trial % 2 == 1}[variant]
     told = json.dumps({key: config[key] for key in (
         "sim.seed", "box.mass", "friction.table", "disturbance.bottle.mass",
@@ -339,16 +339,15 @@ def test_every_policy_walks_the_same_draw_and_the_pairs_count_the_records(tmp_pa
             assert (told["sensing.load_adapt_s"] == 0.0) is ablated
     summary = result.summary
     assert summary["policies"] == list(policies)
-    expected = {"graph": 6, "ds": 3, "qs": 4, "graph-replan": 3}
-    assert summary["successes"] == expected
+    assert summary["successes"] == {"graph": 5, "ds": 3, "qs": 4, "graph-replan": 3}
     for policy in policies:
         assert summary["successes"][policy] == sum(x[policy]["success"] for x in lines)
-    pairs = {p["b"]: p for p in summary["paired"]}
-    assert set(pairs) == {"ds", "qs", "graph-replan"}
-    for other, pair in pairs.items():
-        assert pair["a"] == "graph" and pair["only_b"] == 0
-        assert pair["only_a"] == 6 - expected[other]
-        assert pair["p_value"] == pytest.approx(sweep_summary.mcnemar_exact(pair["only_a"], 0))
+    # Known answers: only graph carried / only the other carried, from the pattern above.
+    pairs = {p["b"]: (p["a"], p["only_a"], p["only_b"]) for p in summary["paired"]}
+    assert pairs == {"ds": ("graph", 3, 1), "qs": ("graph", 2, 1), "graph-replan": ("graph", 2, 0)}
+    for pair in summary["paired"]:
+        assert pair["p_value"] == pytest.approx(
+            sweep_summary.mcnemar_exact(pair["only_a"], pair["only_b"]))
     text = (tmp_path / "summary.md").read_text()
     assert "QS only" in text and "switching: re-plan only" in text and "McNemar" in text
 
@@ -400,7 +399,7 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
         kinds.add(draw["kind"])
         boxes.add(draw["box"])
         steps.add(over["walk.steps"])
-        believed = {b[0]: b for b in sweep_wide.BOXES}[draw["box"]]
+        believed = {b[0]: b for b in sweep_wide.boxes(cfg)}[draw["box"]]
         # The controller believes the nominal box; the plant's is drawn around it.
         assert over["model.box.size"] == list(believed[1])
         assert over["model.box.mass"] == believed[2]
@@ -442,7 +441,9 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
         cfg.replace(over)
     assert kinds == {"bottle", "push"}
     assert faces == {"top", "front", "back", "left", "right"}
-    assert boxes == {b[0] for b in sweep_wide.BOXES}
+    assert boxes == {b[0] for b in sweep_wide.boxes(cfg)}
+    assert sweep_wide.boxes(cfg)[0] == ("configured", tuple(cfg["box.size"]), cfg["box.mass"],
+                                        cfg["friction.table"], cfg["friction.hand"])
     assert steps == {2, 3, 4, 5, 6}
 
 
@@ -471,6 +472,7 @@ def test_a_wide_sweep_groups_its_failures_by_phase_and_cause(tmp_path):
 def test_failure_kind_reads_the_phase_the_verdict_named():
     slid = {"success": False, "failure": "the right hind foot slid 3.6 mm as it landed (> "
             "success.touchdown_slip_tol_m = 3.0 mm), in SS_LEFT -> DS (1.20-2.07 s)"}
+    assert sweep_summary.failure_reason(slid).endswith("in SS_LEFT -> DS (#-# s)")
     assert sweep_summary.failure_kind(slid) == (
         "SS_LEFT -> DS", "the right hind foot slid # mm as it landed (> "
         "success.touchdown_slip_tol_m = # mm)")

@@ -402,12 +402,12 @@ bool Walker::hold(double t_s) noexcept {
   // The edge in progress is cut at t_s: the reference stops there at once (a push presses a
   // foot onto the table while the swing goes on: every millimetre of braking is drag), and the
   // rest of the edge starts from that pose, at rest.
+  const Segment uncut = c;  // the edge as planned, for the re-aim below
   Eigen::Vector3d euler, rate, accel;
   c.evaluate(from, euler, rate, accel);
   c.euler_start = euler;
   c.rate_start.setZero();
   c.accel_start.setZero();
-  const Segment uncut = c;
   c.duration_s = std::max(old_end - from, kMinResumeS);
   c.t_start = t_s;
   const double shift = c.t_end() - old_end;

@@ -264,7 +264,7 @@ graph::ReferenceSample Controller::update_graph(const Sensors& s,
   } else {
     walker_.update(s.t_s, euler, s.hand_force[0], s.hand_force[1]);
   }
-  // A hold (the switching controller's stop on a detection) ends once the evidence has died
+  // A hold (every policy's stop on a detection) ends once the evidence has died
   // down: in sensing mode both force residuals back under half their thresholds (a learnt load
   // brings them there); with the plant's state the walker's detector has no lasting evidence.
   if (walker_.holding()) {

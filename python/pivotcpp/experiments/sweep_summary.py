@@ -25,7 +25,7 @@ from .sweep_draw import (
     noise_available,
     policy_label,
 )
-from .sweep_wide import WIDE_PLOTTED
+from .sweep_wide import WIDE_PLOTTED, ds_plan_edges
 
 __all__ = ["failure_kind", "failure_reason", "mcnemar_exact", "paired", "plot_success_vs",
            "plotted", "succeeded", "summarize", "summary_markdown", "variable_ranges",
@@ -85,7 +85,8 @@ def failure_reason(outcome: Mapping[str, Any]) -> str | None:
         return "raised " + outcome["error"].split(":", 1)[0]
     if outcome.get("success"):
         return None
-    return re.sub(r"-?\d+(\.\d+)?", "#", outcome.get("failure") or "no reason given")
+    # A "-" right after a digit joins a range ("1.20-2.07 s"): it is no sign.
+    return re.sub(r"(?<![\d.])-?\d+(\.\d+)?", "#", outcome.get("failure") or "no reason given")
 
 
 _PHASE = re.compile(r",? in ([A-Z_]+ -> [A-Z_]+)( \([^)]*\))?( at [^,;]*)?")
@@ -121,22 +122,11 @@ def ds_phase(t: float, config: Mapping[str, Any], steps: int | None = None) -> s
     SS), "step k swing" (SS -> DS), "step k lift" (DS -> SS), "set down" (the last DS -> REST),
     "after". Both policies walk DS until a detection, so this is where a disturbance met them."""
     end = 0.0
-    for name, duration in _ds_edges(config, steps):
+    for name, duration in ds_plan_edges(config, steps):
         end += duration
         if t < end:
             return name
     return "after"
-
-
-def _ds_edges(config: Mapping[str, Any], steps: int | None = None) -> list[tuple[str, float]]:
-    rest, swing, lift = (float(config[k]) for k in ("graph.rest_s", "graph.ds_swing_s",
-                                                   "graph.ds_lift_s"))
-    steps = int(config["walk.steps"]) if steps is None else int(steps)
-    edges = [("start", rest)]
-    for k in range(1, steps + 1):
-        edges.append((f"step {k} swing", swing))
-        edges.append((f"step {k} lift", lift) if k < steps else ("set down", rest))
-    return edges
 
 
 def _magnitude(draw: Mapping[str, Any]) -> tuple[float, float]:
@@ -193,7 +183,7 @@ def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: 
                           []).append(x)
     longest = max([int(x["draw"].get("steps") or config["walk.steps"]) for x in lines],
                   default=int(config["walk.steps"]))
-    order = [name for name, _ in _ds_edges(config, longest)] + ["set down", "after"]
+    order = [name for name, _ in ds_plan_edges(config, longest)] + ["set down", "after"]
     order = list(dict.fromkeys(order))
     doc["by_phase"] = {phase: _rates(phases[phase], policies) for phase in order
                        if phase in phases}

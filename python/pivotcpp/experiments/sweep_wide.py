@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["BOXES", "FACES", "SENSOR_GROUPS", "WIDE_PLOTTED", "WIDE_VARIABLES", "draw_wide"]
+__all__ = ["FACES", "OTHER_BOXES", "SENSOR_GROUPS", "WIDE_PLOTTED", "WIDE_VARIABLES", "boxes",
+           "draw_wide", "ds_plan_edges", "ds_plan_end_s"]
 
 # What each trial draws, uniformly in [lo, hi]; append, never reorder (old sweeps would stop
 # resuming). A *_frac is a fraction of a range that depends on another drawn value.
@@ -34,7 +35,7 @@ WIDE_VARIABLES: tuple[tuple[str, float, float, str], ...] = (
     ("push_v", -1.0, 1.0, "push point up/along the face (a fraction of 0.9 x its half extent)"),
     ("push_angle_deg", 0.0, 60.0, "push direction: angle from the face's inward normal (deg)"),
     ("push_azimuth_deg", -180.0, 180.0, "push direction: azimuth about that normal (deg)"),
-    ("box_pick", 0.0, 1.0, "the box: one of BOXES, even odds"),
+    ("box_pick", 0.0, 1.0, "the box: one of boxes(nominal), even odds"),
     ("box_mass_scale", 0.8, 1.2, "the plant's box mass = the believed one x this"),
     ("friction_table_scale", 0.7, 1.3, "the plant's table friction = the believed one x this"),
     ("friction_hand_scale", 0.7, 1.3, "the plant's hand friction = the believed one x this"),
@@ -49,13 +50,21 @@ WIDE_VARIABLES: tuple[tuple[str, float, float, str], ...] = (
     ("steps_pick", 0.0, 1.0, "steps to walk: 2-6, even odds"),
     ("start_yaw_deg", -180.0, 180.0, "the box's yaw at the start (deg)"),
 )
-# The boxes the controller is set to believe (docs/results.md, "Other boxes"): size (m), mass
-# (kg), table and hand friction. The plant's box is drawn around the believed one.
-BOXES: tuple[tuple[str, tuple[float, float, float], float, float, float], ...] = (
-    ("paper", (0.6, 0.4, 0.2), 1.4, 0.5, 0.8),
+# The boxes besides the configured one the controller may be set to believe (docs/results.md,
+# "Other boxes"): name, size (m), mass (kg), table and hand friction.
+OTHER_BOXES: tuple[tuple[str, tuple[float, float, float], float, float, float], ...] = (
     ("small heavy", (0.5, 0.35, 0.25), 2.0, 0.4, 0.7),
     ("large light", (0.7, 0.45, 0.3), 1.0, 0.5, 0.8),
 )
+
+
+def boxes(nominal: Mapping[str, Any]) -> tuple:
+    """The boxes a wide trial picks from: the configured one (box.*, friction.*; the paper's by
+    default) and OTHER_BOXES. The plant's box is drawn around the picked one."""
+    configured = ("configured", tuple(float(x) for x in nominal["box.size"]),
+                  float(nominal["box.mass"]), float(nominal["friction.table"]),
+                  float(nominal["friction.hand"]))
+    return (configured, *OTHER_BOXES)
 # The faces a push can reach (the bottom stands on the table): name, outward normal (body),
 # and the two body axes that span the face.
 FACES: tuple[tuple[str, tuple[int, int, int], int, int], ...] = (
@@ -97,12 +106,24 @@ def _pick(u: float, options: tuple) -> Any:
     return options[min(int(u * len(options)), len(options) - 1)]
 
 
-def ds_plan_end_s(nominal: Mapping[str, Any], steps: int) -> float:
-    """When the DS walk of ``steps`` steps comes to rest: REST -> SS, each step's swing, the
-    lifts between them, and the set-down (docs/graph.md's durations)."""
-    rest, swing, lift = (float(nominal[k]) for k in ("graph.rest_s", "graph.ds_swing_s",
-                                                    "graph.ds_lift_s"))
-    return 2 * rest + steps * swing + (steps - 1) * lift
+def ds_plan_edges(config: Mapping[str, Any], steps: int | None = None
+                  ) -> list[tuple[str, float]]:
+    """The DS walk's plan of ``steps`` steps (default walk.steps), edge by edge with its
+    duration (docs/graph.md): "start" (REST -> SS), "step k swing" (SS -> DS), "step k lift"
+    (DS -> SS) between the steps, "set down" (the last DS -> REST)."""
+    rest, swing, lift = (float(config[k]) for k in ("graph.rest_s", "graph.ds_swing_s",
+                                                   "graph.ds_lift_s"))
+    steps = int(config["walk.steps"]) if steps is None else int(steps)
+    edges = [("start", rest)]
+    for k in range(1, steps + 1):
+        edges.append((f"step {k} swing", swing))
+        edges.append((f"step {k} lift", lift) if k < steps else ("set down", rest))
+    return edges
+
+
+def ds_plan_end_s(config: Mapping[str, Any], steps: int) -> float:
+    """When the DS walk of ``steps`` steps comes to rest."""
+    return sum(duration for _, duration in ds_plan_edges(config, steps))
 
 
 def _push_direction(normal: np.ndarray, angle_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -124,7 +145,7 @@ def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any]) -> dict[str,
     u = rng.random(len(WIDE_VARIABLES))
     v = {name: lo + float(x) * (hi - lo) for (name, lo, hi, _), x in zip(WIDE_VARIABLES, u)}
     sim_seed = int(rng.integers(0, 2**31 - 1))
-    box_name, size, mass, mu_table, mu_hand = _pick(v["box_pick"], BOXES)
+    box_name, size, mass, mu_table, mu_hand = _pick(v["box_pick"], boxes(nominal))
     plant_size = [size[0] + v["box_dx_m"], size[1] + v["box_dy_m"], size[2] + v["box_dz_m"]]
     steps = _pick(v["steps_pick"], STEPS)
     window = ds_plan_end_s(nominal, steps) - 0.6

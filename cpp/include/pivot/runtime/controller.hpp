@@ -132,9 +132,9 @@ const char* to_string(StateSource source) noexcept;  ///< "plant", "sensing"
 ///           model does not know, e.g. a bottle), or the two hands' residuals differ by the
 ///           difference threshold (a push or load off the hands' midline, e.g. down on the
 ///           hind edge: the table carries it, so the sum hardly changes).
-/// Both only after graph.detection_start_delay_s; onsets only. The switching controller then
-/// holds (graph::Settings::hold_on_disturbance) until both force residuals are back under half
-/// their thresholds.
+/// Both only after graph.detection_start_delay_s; onsets only. Every policy then holds
+/// (graph::Settings::hold_on_disturbance) until both force residuals are back under half their
+/// thresholds.
 struct SensingSettings {
   StateSource source = StateSource::kPlant;
   double vision_max_age_s = 0.25;
