@@ -25,7 +25,7 @@ import warnings
 from pathlib import Path
 
 from .bench.solvers import SOLVERS
-from .experiments.sweep_draw import DEFAULT_POLICIES, DRAWS, POLICIES
+from .experiments.sweep_draw import DEFAULT_DRAW, DEFAULT_POLICIES, DRAWS, POLICIES
 from .sim.plant import plant_names
 
 
@@ -309,11 +309,11 @@ def _add_sweep(commands) -> None:
                        help="comma-separated policies every draw is walked with, the first "
                             "paired against the others (default graph,ds; any of "
                             f"{', '.join(POLICIES)}: docs/reliability.md)")
-    sweep.add_argument("--draw", choices=DRAWS, default="narrow",
-                       help="what each trial draws: narrow (bottles up to 2 kg on the top's "
-                            "centre, pushes down on the hind edge; the default) or wide (any "
-                            "bottle, push, box, model error, sensors and walk: "
-                            "docs/reliability.md)")
+    sweep.add_argument("--draw", choices=DRAWS, default=DEFAULT_DRAW,
+                       help="what each trial draws: wide (any bottle, push, box, model error, "
+                            "sensors and walk: docs/reliability.md) or narrow (bottles up to "
+                            f"2 kg on the top's centre, pushes down on the hind edge); default "
+                            f"{DEFAULT_DRAW}")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

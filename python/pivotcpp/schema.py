@@ -74,6 +74,9 @@ SCHEMA: dict[str, Key] = {
     "box.size": Key("vec3", "edge lengths x (walking direction), y (hind-edge width), z", "m",
                     gt=0.0),
     "box.mass": Key("float", "mass; the inertia is the solid box's", "kg", gt=0.0),
+    "box.com_offset": Key("vec3", "the plant's centre of mass from the box's centre, body frame "
+                          "(the controller's model has it at the centre; the inertia stays the "
+                          "solid box's about it)", "m"),
     "box.initial_position": Key("vec2", "world x, y of the box's centre at the start", "m"),
     "box.initial_yaw_deg": Key("float", "yaw of the box at the start", "deg", ge=-180.0,
                                le=180.0),
@@ -459,6 +462,10 @@ def cross_check(values) -> None:
         (values["gait.step_length"] < model_size[1],
          f"gait.step_length = {show(values['gait.step_length'])} must be < {believed}[1] = "
          f"{show(model_size[1])} (a step is w sin(theta) with w the hind edge's width)"),
+        # The plant's: the centre of mass lies inside the box.
+        (all(abs(c) < s / 2 for c, s in zip(values["box.com_offset"], size)),
+         f"box.com_offset = {show(values['box.com_offset'])} must lie inside the box: each "
+         f"|component| < box.size/2 = {show([x / 2 for x in size])}"),
         # The plant's: its balls start on the side faces of the box PyBullet builds.
         (values["hands.contact_ahead"] < size[0] / 2,
          f"hands.contact_ahead = {show(values['hands.contact_ahead'])} must be < box.size[0]/2"

@@ -231,9 +231,9 @@ def test_exp3_in_qs_as_the_paper_ran_it(balls_in_the_box_frame, track):
 
 
 # A push the table carries: down on the top's hind edge during the second step's swing, 17 N and
-# 11 deg off vertical (trial 21 of `pivotcpp sweep --seed 1`, without its noise and scales). It
-# turns the box by less than the vision threshold and hardly changes what the hands carry in sum,
-# but it presses the swinging foot onto the table.
+# 11 deg off vertical (trial 21 of `pivotcpp sweep --seed 1 --draw narrow`, without its noise
+# and scales). It turns the box by less than the vision threshold and hardly changes what the
+# hands carry in sum, but it presses the swinging foot onto the table.
 PUSH_ON_THE_SWING = ["walk.steps=2", "disturbance.push.force=17.0",
                      "disturbance.push.direction=[-0.087, -0.175, -0.981]",
                      "disturbance.push.t=1.36"]

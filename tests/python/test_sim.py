@@ -312,3 +312,30 @@ def test_plant_reads_the_scenario_config_with_start_pose():
         yaw = math.degrees(plant.measure()["box_euler"][2])
         assert yaw == pytest.approx(10.0, abs=0.01)
         assert m["hand1_in_contact"] and m["hand2_in_contact"]
+
+
+@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (0.12, -0.06, 0.03)])
+def test_the_box_rests_on_its_centre_of_mass_wherever_the_key_puts_it(offset):
+    """box.com_offset moves the plant's centre of mass, not the box: the box frame (where the
+    shapes, the tags and box_state() are) stays at the geometric centre, and the table's normal
+    forces press under the centre of mass (their centre of pressure is its projection)."""
+    import pybullet as p
+
+    yaw = 30.0
+    with HandsPlant({"box.com_offset": list(offset), "box.initial_yaw_deg": yaw}) as plant:
+        plant.reset()
+        m = plant.measure()
+        cfg = plant.config
+        np.testing.assert_allclose(m["box_position"], [0.0, 0.0, 0.8 + cfg.box_size[2] / 2],
+                                   atol=2e-4)
+        assert m["tilt_deg"] < 0.01
+        R = quat_to_matrix(m["box_quaternion"])
+        com = m["box_position"] + R @ np.asarray(offset)
+        contacts = p.getContactPoints(bodyA=plant.box_id, bodyB=plant.world.table_id,
+                                      physicsClientId=plant.client)
+        forces = np.array([pt[9] for pt in contacts])
+        points = np.array([pt[5] for pt in contacts])
+        pressure = forces @ points / forces.sum()
+        np.testing.assert_allclose(pressure[:2], com[:2], atol=3e-3)
+        # the box frame's velocity is the centre's: at rest, zero
+        assert np.linalg.norm(plant.world.box_state()[2]) < 1e-3

@@ -45,11 +45,11 @@ def cheap_config(*more):
 
 def test_a_trials_draw_depends_on_its_seed_and_index_only():
     cfg = cheap_config()
-    forward = [sweep.draw_trial(7, i, cfg) for i in range(40)]
-    backward = [sweep.draw_trial(7, i, cfg) for i in reversed(range(40))][::-1]
+    forward = [sweep.draw_trial(7, i, cfg, "narrow") for i in range(40)]
+    backward = [sweep.draw_trial(7, i, cfg, "narrow") for i in reversed(range(40))][::-1]
     assert forward == backward
-    assert sweep.draw_trial(7, 5, cfg) == forward[5]
-    assert sweep.draw_trial(8, 5, cfg) != forward[5]
+    assert sweep.draw_trial(7, 5, cfg, "narrow") == forward[5]
+    assert sweep.draw_trial(8, 5, cfg, "narrow") != forward[5]
     assert forward[5] != forward[6]
     bounds = {name: (lo, hi) for name, lo, hi, _ in sweep.DRAW_VARIABLES}
     for d in forward:
@@ -70,7 +70,7 @@ def test_a_trials_draw_depends_on_its_seed_and_index_only():
         assert 0.8 * 0.5 <= over["friction.table"] <= 1.2 * 0.5
         assert 0.8 * 0.8 <= over["friction.hand"] <= 1.2 * 0.8
     # The +-20 % scales apply to the configured nominal, the rest of the draw is unchanged.
-    heavy = sweep.draw_trial(7, 5, cheap_config("box.mass=2.0"))["draw"]
+    heavy = sweep.draw_trial(7, 5, cheap_config("box.mass=2.0"), "narrow")["draw"]
     assert heavy["box_mass_kg"] / 2.0 == pytest.approx(forward[5]["draw"]["box_mass_kg"] / 1.4)
     assert {k: v for k, v in heavy.items() if k != "box_mass_kg"} == {
         k: v for k, v in forward[5]["draw"].items() if k != "box_mass_kg"}
@@ -78,17 +78,17 @@ def test_a_trials_draw_depends_on_its_seed_and_index_only():
 
 def test_bottles_and_pushes_come_at_even_odds():
     cfg = cheap_config()
-    kinds = [sweep.draw_trial(1, i, cfg)["draw"]["kind"] for i in range(400)]
+    kinds = [sweep.draw_trial(1, i, cfg, "narrow")["draw"]["kind"] for i in range(400)]
     assert 160 <= kinds.count("bottle") <= 240  # binomial(400, 1/2): +-4 sigma
 
 
 def test_noise_is_drawn_whether_or_not_it_applies(monkeypatch):
     cfg = cheap_config()
-    with_noise = sweep.draw_trial(3, 4, cfg)
+    with_noise = sweep.draw_trial(3, 4, cfg, "narrow")
     assert (with_noise["draw"]["force_std_n"] is not None) == sweep.noise_available()
     assert ("noise.force_std_n" in with_noise["overrides"]) == sweep.noise_available()
     monkeypatch.setattr(sweep_draw, "noise_available", lambda: False)
-    without = sweep.draw_trial(3, 4, cfg)
+    without = sweep.draw_trial(3, 4, cfg, "narrow")
     assert without["draw"]["force_std_n"] is None and without["draw"]["image_std"] is None
     assert "noise.force_std_n" not in without["overrides"]
     # The other variables do not move when the noise keys come or go.
@@ -111,7 +111,8 @@ def resumed(tmp_path_factory):
     """Two trials on the process pool; the last line cut in half (a kill while writing it);
     then the same command with --trials 3."""
     out = tmp_path_factory.mktemp("sweep")
-    common = ("--seed", "1", "--out", out, "--workers", "2", *CHEAP_SETS, "--no-progress")
+    common = ("--seed", "1", "--out", out, "--workers", "2", "--draw", "narrow", *CHEAP_SETS,
+              "--no-progress")
     first = pivotcpp("sweep", "--trials", "2", *common)
     assert first.returncode == 0, first.stderr
     path = out / sweep.TRIALS_NAME
@@ -138,7 +139,7 @@ def test_resume_loses_nothing_and_repeats_nothing(resumed):
         assert outcome(rerun, policy) == outcome(cut, policy)
     # The new trial's draw is the one draw_trial gives it: it does not depend on N.
     (third,) = [line for line in lines if line["trial"] == 2]
-    assert third["draw"] == sweep.draw_trial(1, 2, cheap_config())["draw"]
+    assert third["draw"] == sweep.draw_trial(1, 2, cheap_config(), "narrow")["draw"]
     for line in lines:
         assert line["error"] is None, line["error"]
         for policy in sweep.DEFAULT_POLICIES:
@@ -186,7 +187,7 @@ def test_a_sweep_does_not_resume_another_sweeps_file(resumed, change, fragment):
 
 def test_ray_gives_the_process_pools_outcomes(resumed, tmp_path):
     proc = pivotcpp("sweep", "--trials", "2", "--seed", "1", "--out", tmp_path, "--ray",
-                    "local", *CHEAP_SETS, "--no-progress")
+                    "local", "--draw", "narrow", *CHEAP_SETS, "--no-progress")
     assert proc.returncode == 0, proc.stderr
     by_ray = {line["trial"]: line for line in read_lines(tmp_path / sweep.TRIALS_NAME)}
     assert sorted(by_ray) == [0, 1]
@@ -239,7 +240,7 @@ def believing_driver(config, plant, name, policy, gui, video):
 def test_the_controller_knows_the_drawn_box_unless_its_model_is_set(tmp_path, believed):
     more = () if believed is None else (f"model.box.mass={believed}",)
     sweep.run_sweep(cheap_config(*more), trials=2, seed=0, out_dir=tmp_path, workers=1,
-                    progress=False, run_walk=believing_driver)
+                    progress=False, run_walk=believing_driver, draw="narrow")
     for line in read_lines(tmp_path / sweep.TRIALS_NAME):
         drawn = line["draw"]["box_mass_kg"]
         assert drawn != 1.4
@@ -408,6 +409,10 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
         assert 0.7 * believed[3] <= over["friction.table"] <= 1.3 * believed[3]
         for plant, nominal in zip(over["box.size"], believed[1]):
             assert abs(plant - nominal) <= 0.01 + 1e-12
+        # The plant's centre of mass is off the box's centre; the controller's is at it.
+        com = np.asarray(over["box.com_offset"])
+        assert np.all(np.abs(com) <= [0.03, 0.03, 0.02]) and np.any(com != 0.0)
+        assert draw["com_offset_mm"] == pytest.approx(1000 * np.linalg.norm(com))
         end = sweep_wide.ds_plan_end_s(cfg, over["walk.steps"])
         size = over["box.size"]
         if draw["kind"] == "bottle":
@@ -445,6 +450,8 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
     assert sweep_wide.boxes(cfg)[0] == ("configured", tuple(cfg["box.size"]), cfg["box.mass"],
                                         cfg["friction.table"], cfg["friction.hand"])
     assert steps == {2, 3, 4, 5, 6}
+    # The wide draw is the default one.
+    assert sweep.draw_trial(5, 3, cfg) == draws[3]
 
 
 def test_a_wide_sweep_groups_its_failures_by_phase_and_cause(tmp_path):
@@ -466,7 +473,7 @@ def test_a_wide_sweep_groups_its_failures_by_phase_and_cause(tmp_path):
     assert again.ran == 0 and again.summary["successes"] == summary["successes"]
     with pytest.raises(sweep.SweepError, match="another configuration"):
         sweep.run_sweep(cheap_config(), trials=4, seed=2, out_dir=tmp_path, workers=1,
-                        progress=False, run_walk=flaky_driver)
+                        progress=False, run_walk=flaky_driver, draw="narrow")
 
 
 def test_failure_kind_reads_the_phase_the_verdict_named():

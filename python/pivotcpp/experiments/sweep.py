@@ -36,6 +36,7 @@ from typing import Any
 
 from ..config import Config
 from .sweep_draw import (
+    DEFAULT_DRAW,
     DEFAULT_POLICIES,
     DRAW_VARIABLES,
     DRAWS,
@@ -331,7 +332,7 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
               out_dir: str | Path, workers: int | None = None, ray_address: str | None = None,
               progress: bool = True, run_walk: Callable | None = None,
               policies: tuple[str, ...] | str = DEFAULT_POLICIES,
-              draw: str = "narrow") -> SweepResult:
+              draw: str = DEFAULT_DRAW) -> SweepResult:
     """Runs trials 0..trials-1 of the sweep (seed, config, plant) that DIR/trials.jsonl does not
     hold yet, appending each as it finishes, then writes the summary and the plots.
 

@@ -112,9 +112,12 @@ class SweepError(ValueError):
 
 # The draws a sweep can make (--draw): the narrow one below, and the wide one (sweep_wide).
 DRAWS = ("narrow", "wide")
+# What a sweep draws unless told (issue 14: the wide draw is the one a robot meets; the narrow
+# one stays for the figures measured with it).
+DEFAULT_DRAW = "wide"
 
 
-def draw_variables(draw: str = "narrow") -> tuple[tuple[str, float, float, str], ...]:
+def draw_variables(draw: str = DEFAULT_DRAW) -> tuple[tuple[str, float, float, str], ...]:
     """What a draw draws: (name, low, high, meaning) of each uniform variable, in order."""
     if draw not in DRAWS:
         raise SweepError(f"--draw: unknown draw {draw!r}; choose from {', '.join(DRAWS)}")
@@ -127,7 +130,7 @@ def noise_available() -> bool:
 
 
 def draw_trial(seed: int, index: int, nominal: Mapping[str, Any],
-               draw: str = "narrow") -> dict[str, Any]:
+               draw: str = DEFAULT_DRAW) -> dict[str, Any]:
     """Trial ``index`` of the sweep with ``seed``: what it draws (``"draw"``, recorded in
     trials.jsonl) and the configuration keys that apply it (``"overrides"``).
 
@@ -184,7 +187,7 @@ def plain(value: Any) -> Any:
 
 
 def config_digest(config: Config, plant: str,
-                  policies: Sequence[str] = DEFAULT_POLICIES, draw: str = "narrow") -> str:
+                  policies: Sequence[str] = DEFAULT_POLICIES, draw: str = DEFAULT_DRAW) -> str:
     """What a resumed sweep must share with the one that wrote trials.jsonl: the resolved base
     configuration, the plant, the draw (its variables and version), whether noise applies and
     the policies walked (each with its keys)."""

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..config import Config
 from .sweep_draw import (
+    DEFAULT_DRAW,
     DEFAULT_POLICIES,
     DRAW_VARIABLES,
     NOISE_KEYS,
@@ -156,7 +157,7 @@ def _failed(lines: list[Mapping[str, Any]], policy: str, config: Mapping[str, An
 
 def summarize(lines: list[Mapping[str, Any]], *, trials: int, seed: int, plant: str,
               config: Config, digest: str, wall_s: float, ran: int, backend: str,
-              policies: tuple[str, ...] = DEFAULT_POLICIES, draw: str = "narrow"
+              policies: tuple[str, ...] = DEFAULT_POLICIES, draw: str = DEFAULT_DRAW
               ) -> dict[str, Any]:
     """summary.json's document from the trial lines (trials 0..trials-1 that are done)."""
     doc = _rates(lines, policies)

@@ -49,6 +49,9 @@ WIDE_VARIABLES: tuple[tuple[str, float, float, str], ...] = (
     ("calibration_scale", 0.0, 2.0, "camera calibration errors = the defaults x this"),
     ("steps_pick", 0.0, 1.0, "steps to walk: 2-6, even odds"),
     ("start_yaw_deg", -180.0, 180.0, "the box's yaw at the start (deg)"),
+    ("com_dx_m", -0.03, 0.03, "the plant's centre of mass off the box's centre along x (m)"),
+    ("com_dy_m", -0.03, 0.03, "the plant's centre of mass off the box's centre along y (m)"),
+    ("com_dz_m", -0.02, 0.02, "the plant's centre of mass off the box's centre along z (m)"),
 )
 # The boxes besides the configured one the controller may be set to believe (docs/results.md,
 # "Other boxes"): name, size (m), mass (kg), table and hand friction.
@@ -95,6 +98,7 @@ WIDE_PLOTTED: tuple[tuple[str, str, str | None, tuple[float, float]], ...] = (
     ("friction_table_error", "plant's table friction / believed - 1", None, (-0.3, 0.3)),
     ("friction_hand_error", "plant's hand friction / believed - 1", None, (-0.3, 0.3)),
     ("size_error_mm", "largest box size error (mm)", None, (0.0, 10.0)),
+    ("com_offset_mm", "centre of mass off the box's centre (mm)", None, (0.0, 45.0)),
     ("force_noise_scale", "wrist-force noise / default", None, (0.0, 2.0)),
     ("latency_scale", "camera latency / default", None, (0.0, 2.0)),
     ("calibration_scale", "camera calibration error / default", None, (0.0, 2.0)),
@@ -185,6 +189,9 @@ def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any]) -> dict[str,
         "friction_hand": mu_hand * v["friction_hand_scale"],
         "friction_hand_error": v["friction_hand_scale"] - 1.0,
         "size_error_mm": 1000 * max(abs(v[k]) for k in ("box_dx_m", "box_dy_m", "box_dz_m")),
+        "com_offset_m": [v["com_dx_m"], v["com_dy_m"], v["com_dz_m"]],
+        "com_offset_mm": 1000 * math.sqrt(v["com_dx_m"]**2 + v["com_dy_m"]**2
+                                          + v["com_dz_m"]**2),
         **{name: v[name] for name in SENSOR_GROUPS},
         "steps": steps, "start_yaw_deg": v["start_yaw_deg"], "sim_seed": sim_seed}
     overrides: dict[str, Any] = {
@@ -198,6 +205,7 @@ def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any]) -> dict[str,
         "disturbance.push.point": point.tolist(),
         "disturbance.push.direction": direction.tolist(),
         "box.size": plant_size, "box.mass": draw["box_mass_kg"],
+        "box.com_offset": draw["com_offset_m"],
         "friction.table": draw["friction_table"], "friction.hand": draw["friction_hand"],
         "model.box.size": list(size), "model.box.mass": mass,
         "model.friction.table": mu_table, "model.friction.hand": mu_hand,

@@ -72,6 +72,7 @@ class PlantConfig:
     # box.*, friction.*, table.*
     box_size: tuple
     box_mass: float
+    box_com_offset: tuple
     box_initial_position: tuple
     box_initial_yaw_deg: float
     friction_table: float

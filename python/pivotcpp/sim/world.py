@@ -55,6 +55,7 @@ class BulletWorld:
         if self.client < 0:
             raise RuntimeError("pybullet.connect failed (GUI mode needs a display)")
         self.box_id = self.table_id = -1
+        self._com_offset = np.zeros(3)
         self._pushes = []  # [force (3), world point or None, physics steps left, body point]
         self._next_frame = 0  # index k of the next camera frame (due at k / camera.rate_hz)
         self.last_frame_t = None  # plant time of the last render_cameras()
@@ -98,17 +99,23 @@ class BulletWorld:
         size = cfg.box_size
         vertices, indices, uvs, normals = tags.box_mesh(size)
         visual = p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices, uvs=uvs,
-                                     normals=normals, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
-        start = [cfg.box_initial_position[0], cfg.box_initial_position[1],
-                 cfg.table_height + size[2] / 2]
+                                     normals=normals, rgbaColor=[1, 1, 1, 1],
+                                     visualFramePosition=[-x for x in cfg.box_com_offset],
+                                     physicsClientId=c)
+        start = np.array([cfg.box_initial_position[0], cfg.box_initial_position[1],
+                          cfg.table_height + size[2] / 2])
+        start_quat = quat_from_euler(0.0, 0.0, math.radians(cfg.box_initial_yaw_deg))
+        # Bullet's base frame is the body's centre of mass; the box frame (its geometric
+        # centre, where the shapes and tags are) sits at -box.com_offset in it. box_state() and
+        # the pushes convert back, so every caller sees the box frame.
+        self._com_offset = np.asarray(cfg.box_com_offset, float)
         self.box_id = p.createMultiBody(
             cfg.box_mass,
             p.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in size],
+                                   collisionFramePosition=list(-self._com_offset),
                                    physicsClientId=c),
-            visual, basePosition=start,
-            baseOrientation=list(quat_from_euler(0.0, 0.0,
-                                                 math.radians(cfg.box_initial_yaw_deg))),
-            physicsClientId=c)
+            visual, basePosition=list(start + quat_to_matrix(start_quat) @ self._com_offset),
+            baseOrientation=list(start_quat), physicsClientId=c)
         # Bullet multiplies the two bodies' coefficients: the box's is 1, the pair values sit on
         # the table, the hands and the bottle (docs/plant.md).
         p.changeDynamics(self.box_id, -1, lateralFriction=1.0, spinningFriction=0.0,
@@ -159,12 +166,12 @@ class BulletWorld:
     def _apply_pushes(self) -> None:
         c = self.client
         if self._pushes:
-            com = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)[0]
+            com, orn = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)
+            centre = np.asarray(com) - quat_to_matrix(orn) @ self._com_offset
             for push in self._pushes:
                 point = com if push[1] is None else push[1]
                 if push[3] is not None:
-                    orn = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)[1]
-                    point = np.asarray(com) + quat_to_matrix(orn) @ push[3]
+                    point = centre + quat_to_matrix(orn) @ push[3]
                 p.applyExternalForce(self.box_id, -1, push[0].tolist(), list(point),
                                      p.WORLD_FRAME, physicsClientId=c)
                 push[2] -= 1
@@ -172,10 +179,14 @@ class BulletWorld:
 
     # ------------------------------------------------------------------ bodies
     def box_state(self):
+        """The box frame's (its geometric centre's) position, quaternion, linear and angular
+        velocity in the world."""
         c = self.client
         pos, quat = p.getBasePositionAndOrientation(self.box_id, physicsClientId=c)
         lin, ang = p.getBaseVelocity(self.box_id, physicsClientId=c)
-        return np.array(pos), np.array(quat), np.array(lin), np.array(ang)
+        quat, ang = np.array(quat), np.array(ang)
+        arm = quat_to_matrix(quat) @ self._com_offset  # centre of mass from the centre
+        return np.array(pos) - arm, quat, np.array(lin) - np.cross(ang, arm), ang
 
     def spawn_cylinder(self, *, radius_m, height_m, mass_kg, friction, position, quaternion,
                        linear_velocity, angular_velocity) -> int:
