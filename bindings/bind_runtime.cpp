@@ -104,6 +104,7 @@ void bind_runtime(py::module_& m) {
       .def_readwrite("contact_height_m", &ControllerSettings::contact_height_m)
       .def_readwrite("ball_radius_m", &ControllerSettings::ball_radius_m)
       .def_readwrite("min_squeeze_n", &ControllerSettings::min_squeeze_n)
+      .def_readwrite("normal_hold_band_m", &ControllerSettings::normal_hold_band_m)
       .def_readwrite("mpc", &ControllerSettings::mpc)
       .def_readwrite("graph", &ControllerSettings::graph)
       .def_readwrite("impedance", &ControllerSettings::impedance)

@@ -93,6 +93,9 @@ SCHEMA: dict[str, Key] = {
                                "grip: docs/plant.md)", "m", ge=0.0),
     "hands.min_squeeze_n": Key("float", "minimum force each ball presses along the face "
                                "normal", "N", ge=0.0),
+    "hands.normal_hold_band": Key("float", "the controller's normal targets hold the box "
+                                  "across the grip beyond this error both hands share (within "
+                                  "it: force control along the normal)", "m", ge=0.0),
     # The hands plant's ball drive (pivotcpp.sim.hands; docs/plant.md): the plant, not the
     # controller.
     "hands.ball_mass": Key("float", "hands plant: mass of each ball (light: its inertia eats "
@@ -106,8 +109,9 @@ SCHEMA: dict[str, Key] = {
                                "N s/m", ge=0.0),
     "hands.kd_normal": Key("float", "hands plant: damping of the normal velocity error (force "
                            "control along the normal)", "N s/m", ge=0.0),
-    "hands.kp_normal": Key("float", "hands plant: an optional spring along the normal (0: "
-                           "off; a stiff one explodes against rigid contact)", "N/m", ge=0.0),
+    "hands.kp_normal": Key("float", "hands plant: the spring along the normal toward the "
+                           "commanded position, which the controller moves only across the "
+                           "grip (0: pure force control)", "N/m", ge=0.0),
     "hands.kp_orientation": Key("float", "hands plant: the balls' orientation PD, stiffness",
                                 "N m/rad", ge=0.0),
     "hands.kd_orientation": Key("float", "hands plant: the balls' orientation PD, damping",

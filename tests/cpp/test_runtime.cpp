@@ -263,6 +263,44 @@ TEST(ControllerTick, HandTargetsTurnWithTheBoxYaw) {
   }
 }
 
+// ---- along the normals ---------------------------------------------------------------------
+// The normal part of each position target is the ball's own place plus the error both balls
+// share beyond normal_hold_band_m: a box carried sideways by more than the band is pulled back
+// to the band, one carried less is left to the force control, and a box wider than believed is
+// not squeezed (the plant's normal spring acts on target − ball; docs/plant.md).
+TEST(ControllerTick, NormalTargetsResistTheBoxCarriedSidewaysButNeverSqueeze) {
+  const ControllerSettings s;
+  const double band = s.normal_hold_band_m;
+  ASSERT_GT(band, 0.0);
+  struct Case {
+    const char* name;
+    double shift;  // m, both balls and the box along +y (carried) or each ball outwards
+    bool carried;
+    double expected_pull;  // m along +y, of the target from the ball's place
+  };
+  const Case cases[] = {{"carried 4 mm", 0.004, true, -(0.004 - band)},
+                        {"carried within the band", 0.5 * band, true, 0.0},
+                        {"spread 4 mm each", 0.004, false, 0.0}};
+  for (const Case& k : cases) {
+    Controller controller(s);
+    controller.start(resting_sensors(s, 0.0), WalkTarget{});
+    Command c;
+    ASSERT_EQ(controller.tick(resting_sensors(s, 0.0), c), TickStatus::kOk);  // latches
+    Sensors moved = resting_sensors(s, 0.01);
+    for (int i = 0; i < 2; ++i) {
+      const double out = i == 0 ? -1.0 : 1.0;  // hand 0 on the -y face
+      moved.hand_position[i].y() += k.carried ? k.shift : out * k.shift;
+    }
+    if (k.carried) moved.box_position.y() += k.shift;
+    ASSERT_EQ(controller.tick(moved, c), TickStatus::kOk);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(std::abs(c.hand[i].normal.y()), 1.0, 1e-9);
+      EXPECT_NEAR(c.hand[i].position.y() - moved.hand_position[i].y(), k.expected_pull, 1e-5)
+          << k.name << ", hand " << i;
+    }
+  }
+}
+
 // ---- impedance direction ----------------------------------------------------------------------
 // Sensors::hand_force and HandCommand::force are both "the force the hand applies on the box".
 // If a hand measures more force along the face than commanded, a compliant hand yields: it moves

@@ -144,7 +144,8 @@ def test_a_bottle_nobody_feels_is_learnt_slowly(learnt_load):
     """exp2's 0.5 kg bottle under QS only: the hands carry about 3 N of its 4.9 N, under the 5 N
     threshold, so no detection ever starts the fast learning. The slow one
     (sensing.load_track_s) learns it over the walk and the box ends on its target; without it
-    the compliant hands sag under the load for 10 s and the box ends about 1 cm off."""
+    the compliant hands sag under the load for 10 s and the box ends about 6 mm off (3 mm with
+    it; before the hands held the box across the grip, hands.kp_normal, about 1 cm off)."""
     base = ["walk.policy=qs", "disturbance.bottle.mass=0.5"]
     ends = {}
     for tau in (3.0, 0.0):
@@ -157,7 +158,7 @@ def test_a_bottle_nobody_feels_is_learnt_slowly(learnt_load):
             assert 2.0 < learnt_load["n"].sum() < 0.5 * 9.81, learnt_load["n"]
         else:
             assert np.all(learnt_load["n"] == 0.0)
-    assert ends[0.0] > ends[3.0] + 0.004, ends
+    assert ends[0.0] > ends[3.0] + 0.002, ends
 
 
 @pytest.fixture
@@ -278,3 +279,24 @@ def test_every_policy_stops_on_the_pushed_swing_and_walks_on(policy):
     assert run.holds is not None and run.holds["count"] == 1
     if policy == "ds":
         assert {s.mode for s in run.steps} == {"DS"}
+
+
+@pytest.mark.parametrize("kp_normal", [2000.0, 0.0])
+def test_the_hands_hold_a_box_pushed_sideways_into_a_held_face(kp_normal):
+    """15 N for 0.2 s into the -y face at the hand, in the second step of a 4-step switching
+    walk: with the normal spring (hands.kp_normal) and the controller's normal targets the hands
+    carry the push and the support foot stays put; with pure force control along the normals
+    the box and both balls yield together and the foot slides about 2 cm."""
+    cfg = load_config(None, ["walk.steps=4", "disturbance.push.force=15.0",
+                             "disturbance.push.direction=[0.0, 1.0, 0.0]",
+                             "disturbance.push.t=2.0", "disturbance.push.duration=0.2",
+                             "disturbance.push.point=[0.2, 0.0, 0.0]",
+                             f"hands.kp_normal={kp_normal}"])
+    run = driver.run_walk(cfg, "hands", "pushed", "graph")
+    slip = max(phase["max_slip_m"] for phase in run.phases)
+    if kp_normal > 0:
+        assert run.success, run.failure
+        assert slip < 0.004, slip
+    else:
+        assert not run.success and "slid" in run.failure, run.failure
+        assert slip > 0.01, slip

@@ -84,9 +84,10 @@ def test_box_at_rest_stays_put_while_squeezed(plant):
     for _ in range(int(round(1.0 / T))):
         s = plant.step(plant.command_following_box(pos, quat, squeeze_n=SQUEEZE_N))
     assert np.linalg.norm(s["box_position"] - pos) < 1e-4
-    # the measured squeeze is the commanded one, pushing inward (hand 1 along +y)
-    assert s["hand1_force"][1] == pytest.approx(SQUEEZE_N, abs=0.05)
-    assert s["hand2_force"][1] == pytest.approx(-SQUEEZE_N, abs=0.05)
+    # the measured squeeze is the commanded one, pushing inward (hand 1 along +y), give or take
+    # the normal spring (hands.kp_normal, 2000 N/m) on the balls' 0.04 mm sink into the faces
+    assert s["hand1_force"][1] == pytest.approx(SQUEEZE_N, abs=0.2)
+    assert s["hand2_force"][1] == pytest.approx(-SQUEEZE_N, abs=0.2)
     assert s["hand1_in_contact"] and s["hand2_in_contact"]
 
 

@@ -340,11 +340,24 @@ void Controller::hand_commands(const Sensors& s, const Eigen::Matrix3d& R,
     const double fn = last_force_[i].dot(R * contact_[i].inward_normal_body);
     squeeze = std::max(squeeze, settings_.min_squeeze_n - fn);
   }
+  // Along the normals the position target holds the box across the grip: each ball's gap to
+  // its target (at the reference pose) is split into the part both balls share (the box carried
+  // sideways off the reference: a push, a sliding pivot) and the part they do not (a box wider
+  // or narrower than believed, a squeeze). The normal target is the ball's own place plus the
+  // shared part beyond normal_hold_band_m, so a plant's normal spring (hands.kp_normal) leaves
+  // the force control of an undisturbed walk alone, resists the box being carried sideways, and
+  // never squeezes (docs/plant.md, "The ball drive").
+  Eigen::Vector3d targets[2];
+  double across[2];
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d n = R * contact_[i].inward_normal_body;
+    targets[i] = box_target + R_ref * contact_[i].point_body -
+                 settings_.ball_radius_m * (R_ref * contact_[i].inward_normal_body);
+    across[i] = n.dot(targets[i] - s.hand_position[i]);
+  }
   for (int i = 0; i < 2; ++i) {
     HandCommand& hand = command.hand[i];
-    const Eigen::Vector3d n_ref = R_ref * contact_[i].inward_normal_body;
-    const Eigen::Vector3d target =
-        box_target + R_ref * contact_[i].point_body - settings_.ball_radius_m * n_ref;
+    const Eigen::Vector3d& target = targets[i];
     const Eigen::Vector3d n = R * contact_[i].inward_normal_body;
 
     Eigen::Vector3d force = last_force_[i] + squeeze * n;
@@ -356,7 +369,10 @@ void Controller::hand_commands(const Sensors& s, const Eigen::Matrix3d& R,
     impedance_[i].step(tangent * (force - s.hand_force[i]), settings_.period_s);
     const Eigen::Vector3d offset = tangent * impedance_[i].offset();
 
-    hand.position = target + offset;
+    const double shared = 0.5 * (across[i] - across[1 - i]);
+    const double band = settings_.normal_hold_band_m;
+    const double beyond = shared > band ? shared - band : (shared < -band ? shared + band : 0.0);
+    hand.position = tangent * (target + offset) + (n.dot(s.hand_position[i]) + beyond) * n;
     hand.velocity = omega_ref_world.cross(target - anchor_world_) +
                     tangent * impedance_[i].offset_rate();
     // The balls turn with the box. With the plant's truth: its measured orientation. In sensing

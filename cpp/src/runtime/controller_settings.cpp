@@ -94,6 +94,8 @@ void ControllerSettings::validate() const {
   check(finite_positive(ball_radius_m), where, "ball_radius_m", ball_radius_m, "> 0 (m)");
   check(finite_non_negative(min_squeeze_n) && min_squeeze_n <= mpc.f_max, where, "min_squeeze_n",
         min_squeeze_n, "in [0, mpc.f_max = " + to_text(mpc.f_max) + "] (N)");
+  check(finite_non_negative(normal_hold_band_m), where, "normal_hold_band_m", normal_hold_band_m,
+        ">= 0 (m)");
   check(finite_positive(period_s), where, "period_s", period_s, "> 0 (s)");
   check(finite_non_negative(blind_coast_s), where, "blind_coast_s", blind_coast_s, ">= 0 (s)");
   check(finite_non_negative(blind_settle_s), where, "blind_settle_s", blind_settle_s,

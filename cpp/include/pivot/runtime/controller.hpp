@@ -193,6 +193,11 @@ struct ControllerSettings {
   double ball_radius_m = model::kPaperBox.ball_radius_m;
   /// The normal force each hand applies at least (grip), N.
   double min_squeeze_n = 30.0;
+  /// Along the normals the hands' position targets hold the box across the grip only where the
+  /// error both hands share exceeds this band (m): within it the normal is force-controlled as
+  /// the MPC assumes (the largest shared error of an undisturbed walk is 1.44 mm, DS;
+  /// docs/plant.md, "The ball drive").
+  double normal_hold_band_m = 0.0015;
   mpc::Settings mpc{};
   graph::Settings graph{};
   control::ImpedanceGains impedance{};
