@@ -330,6 +330,10 @@ def test_the_box_rests_on_its_centre_of_mass_wherever_the_key_puts_it(offset):
         np.testing.assert_allclose(m["box_position"], [0.0, 0.0, 0.8 + cfg.box_size[2] / 2],
                                    atol=2e-4)
         assert m["tilt_deg"] < 0.01
+        # Both balls touch (an offset makes the box a compound shape in Bullet, whose contact
+        # manifold misses the balls' 0.1 mm start gap) and the four bottom vertices stand.
+        assert m["hand1_in_contact"] and m["hand2_in_contact"]
+        assert m["table_contact_vertices"] == [0, 1, 2, 3]
         R = quat_to_matrix(m["box_quaternion"])
         com = m["box_position"] + R @ np.asarray(offset)
         contacts = p.getContactPoints(bodyA=plant.box_id, bodyB=plant.world.table_id,

@@ -100,22 +100,20 @@ class BulletWorld:
         vertices, indices, uvs, normals = tags.box_mesh(size)
         visual = p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices, uvs=uvs,
                                      normals=normals, rgbaColor=[1, 1, 1, 1],
-                                     visualFramePosition=[-x for x in cfg.box_com_offset],
                                      physicsClientId=c)
         start = np.array([cfg.box_initial_position[0], cfg.box_initial_position[1],
                           cfg.table_height + size[2] / 2])
         start_quat = quat_from_euler(0.0, 0.0, math.radians(cfg.box_initial_yaw_deg))
-        # Bullet's base frame is the body's centre of mass; the box frame (its geometric
-        # centre, where the shapes and tags are) sits at -box.com_offset in it. box_state() and
-        # the pushes convert back, so every caller sees the box frame.
+        # The centre of mass is box.com_offset from the box frame (its geometric centre, where
+        # the shapes and tags are). Bullet reports and resets a base by its centre of mass;
+        # box_state() and the pushes convert back, so every caller sees the box frame.
         self._com_offset = np.asarray(cfg.box_com_offset, float)
         self.box_id = p.createMultiBody(
             cfg.box_mass,
             p.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in size],
-                                   collisionFramePosition=list(-self._com_offset),
                                    physicsClientId=c),
-            visual, basePosition=list(start + quat_to_matrix(start_quat) @ self._com_offset),
-            baseOrientation=list(start_quat), physicsClientId=c)
+            visual, basePosition=list(start), baseOrientation=list(start_quat),
+            baseInertialFramePosition=list(self._com_offset), physicsClientId=c)
         # Bullet multiplies the two bodies' coefficients: the box's is 1, the pair values sit on
         # the table, the hands and the bottle (docs/plant.md).
         p.changeDynamics(self.box_id, -1, lateralFriction=1.0, spinningFriction=0.0,
@@ -219,8 +217,21 @@ class BulletWorld:
                                   physicsClientId=self.client)
 
     def touching_box(self, handle: int, link: int | None = None) -> bool:
+        """Whether ``body`` (one of its links) is within hands.contact_tolerance of the box, by
+        its contact points or, with a box.com_offset, the shapes' closest points: Bullet's
+        contact manifold misses a small gap once the box is a compound shape (an offset centre
+        of mass makes it one)."""
         tol = self.config.hands_contact_tolerance
-        return any(pt[8] <= tol for pt in self.box_contact_points(handle, link))
+        if any(pt[8] <= tol for pt in self.box_contact_points(handle, link)):
+            return True
+        if not self._com_offset.any():
+            return False
+        if link is None:
+            near = p.getClosestPoints(handle, self.box_id, tol, physicsClientId=self.client)
+        else:
+            near = p.getClosestPoints(handle, self.box_id, tol, linkIndexA=link,
+                                      physicsClientId=self.client)
+        return any(pt[8] <= tol for pt in near)
 
     def force_on_box(self, body: int, link: int | None = None):
         """(force of ``body`` ON the box, world; touching) from the last physics step."""
@@ -232,6 +243,8 @@ class BulletWorld:
             on_b = (-pt[9] * n_on_b + pt[10] * np.asarray(pt[11]) + pt[12] * np.asarray(pt[13]))
             force += on_b if pt[2] == self.box_id else -on_b
             touching = touching or pt[8] <= self.config.hands_contact_tolerance
+        if not touching and self._com_offset.any():
+            touching = self.touching_box(body, link)
         return force, touching
 
     # ------------------------------------------------------------------ measurement
