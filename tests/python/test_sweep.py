@@ -452,6 +452,17 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
     assert steps == {2, 3, 4, 5, 6}
     # The wide draw is the default one.
     assert sweep.draw_trial(5, 3, cfg) == draws[3]
+    # On the robot the walk stays where its arms reach: a start yaw within its limit, fewer
+    # steps; the rest of the draw is the hands plant's.
+    limit, robot_steps = sweep_wide.PLANT_REACH["sda5f"]
+    robot = [sweep.draw_trial(5, i, cfg, "wide", "sda5f") for i in range(200)]
+    yaws = [d["overrides"]["box.initial_yaw_deg"] for d in robot]
+    assert max(map(abs, yaws)) <= limit and max(map(abs, yaws)) > 0.9 * limit
+    assert {d["overrides"]["walk.steps"] for d in robot} == set(robot_steps)
+    for d, h in zip(robot, draws):
+        assert d["overrides"]["box.initial_yaw_deg"] == pytest.approx(
+            h["overrides"]["box.initial_yaw_deg"] * limit / 180.0)
+        assert d["draw"]["bottle_mass_kg"] == h["draw"]["bottle_mass_kg"]
 
 
 def test_a_wide_sweep_groups_its_failures_by_phase_and_cause(tmp_path):

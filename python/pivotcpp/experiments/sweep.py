@@ -362,7 +362,7 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
         todo = [i for i in range(trials) if i not in done]
         tasks = [{"index": i, "seed": seed, "plant": plant, "digest": digest, "config": flat,
                   "policies": policies, "run_walk": run_walk,
-                  **draw_trial(seed, i, config, draw)}
+                  **draw_trial(seed, i, config, draw, plant)}
                  for i in todo]
         workers = max(1, workers or os.cpu_count() or 1)
         backend = f"ray {ray_address}" if ray_address is not None else f"{workers} processes"

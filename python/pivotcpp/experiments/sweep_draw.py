@@ -130,7 +130,7 @@ def noise_available() -> bool:
 
 
 def draw_trial(seed: int, index: int, nominal: Mapping[str, Any],
-               draw: str = DEFAULT_DRAW) -> dict[str, Any]:
+               draw: str = DEFAULT_DRAW, plant: str = "hands") -> dict[str, Any]:
     """Trial ``index`` of the sweep with ``seed``: what it draws (``"draw"``, recorded in
     trials.jsonl) and the configuration keys that apply it (``"overrides"``).
 
@@ -138,10 +138,11 @@ def draw_trial(seed: int, index: int, nominal: Mapping[str, Any],
     friction.hand; for the wide draw, the sensor defaults and the graph's durations). The
     generator is seeded by (seed, index) alone, and every variable is drawn in every trial (an
     unused one is discarded), so a trial's draw depends on nothing else. draw: "narrow" (the
-    draw below) or "wide" (sweep_wide.draw_wide)."""
+    draw below) or "wide" (sweep_wide.draw_wide, which keeps the walk where ``plant``'s robot
+    reaches: sweep_wide.PLANT_REACH)."""
     rng = np.random.default_rng((int(seed), int(index)))
     if draw_variables(draw) is WIDE_VARIABLES:
-        return draw_wide(rng, nominal)
+        return draw_wide(rng, nominal, plant)
     kind = "bottle" if rng.random() < 0.5 else "push"
     u = rng.random(len(DRAW_VARIABLES))
     v = {name: lo + float(x) * (hi - lo) for (name, lo, hi, _), x in zip(DRAW_VARIABLES, u)}

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FACES", "OTHER_BOXES", "SENSOR_GROUPS", "WIDE_PLOTTED", "WIDE_VARIABLES", "boxes",
-           "draw_wide", "ds_plan_edges", "ds_plan_end_s"]
+__all__ = ["FACES", "OTHER_BOXES", "PLANT_REACH", "SENSOR_GROUPS", "WIDE_PLOTTED", "WIDE_VARIABLES",
+           "boxes", "draw_wide", "ds_plan_edges", "ds_plan_end_s"]
 
 # What each trial draws, uniformly in [lo, hi]; append, never reorder (old sweeps would stop
 # resuming). A *_frac is a fraction of a range that depends on another drawn value.
@@ -84,6 +84,15 @@ SENSOR_GROUPS: dict[str, tuple[str, ...]] = {
                           "camera.calibration_focal", "camera.calibration_center_px"),
 }
 STEPS = (2, 3, 4, 5, 6)
+# Where a plant's robot reaches (plant -> (largest start yaw in deg, the steps drawn)): the
+# SDA5F stands in front of the box (sda5f.base_position) and grasps its side faces, so a box
+# turned further than this, or walked further towards the pedestal, is out of its arms' reach
+# (the plant refuses it at the start: "cannot reach the box's grasp"). The start_yaw_deg draw
+# is scaled to the plant's limit; the balls of the hands plant reach anywhere.
+PLANT_REACH: dict[str, tuple[float, tuple[int, ...]]] = {
+    "hands": (180.0, STEPS),
+    "sda5f": (15.0, (2, 3, 4)),
+}
 # The variables plotted against success: (name in the draw record, label, trials it applies to,
 # plot range).
 WIDE_PLOTTED: tuple[tuple[str, str, str | None, tuple[float, float]], ...] = (
@@ -141,17 +150,21 @@ def _push_direction(normal: np.ndarray, angle_deg: float, azimuth_deg: float) ->
     return math.cos(a) * inward + math.sin(a) * (math.cos(b) * t1 + math.sin(b) * t2)
 
 
-def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any]) -> dict[str, Any]:
+def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any],
+              plant: str = "hands") -> dict[str, Any]:
     """One wide trial from ``rng`` (seeded by (seed, index)): {"draw": the record,
     "overrides": the configuration keys}. ``nominal``: the configuration whose sensor defaults
-    the scales multiply and whose graph durations time the walk."""
+    the scales multiply and whose graph durations time the walk; ``plant``: whose reach bounds
+    the start yaw and the steps (PLANT_REACH; a plant not listed gets the hands plant's)."""
+    max_yaw, steps_drawn = PLANT_REACH.get(plant, PLANT_REACH["hands"])
     kind = "bottle" if rng.random() < 0.5 else "push"
     u = rng.random(len(WIDE_VARIABLES))
     v = {name: lo + float(x) * (hi - lo) for (name, lo, hi, _), x in zip(WIDE_VARIABLES, u)}
     sim_seed = int(rng.integers(0, 2**31 - 1))
     box_name, size, mass, mu_table, mu_hand = _pick(v["box_pick"], boxes(nominal))
     plant_size = [size[0] + v["box_dx_m"], size[1] + v["box_dy_m"], size[2] + v["box_dz_m"]]
-    steps = _pick(v["steps_pick"], STEPS)
+    steps = _pick(v["steps_pick"], steps_drawn)
+    v["start_yaw_deg"] *= max_yaw / 180.0
     window = ds_plan_end_s(nominal, steps) - 0.6
     yaw = math.radians(v["start_yaw_deg"])
     to_world = np.array([[math.cos(yaw), -math.sin(yaw), 0.0],
