@@ -311,8 +311,10 @@ def _add_sweep(commands) -> None:
                             f"{', '.join(POLICIES)}: docs/reliability.md)")
     sweep.add_argument("--draw", choices=DRAWS, default=DEFAULT_DRAW,
                        help="what each trial draws: wide (any bottle, push, box, model error, "
-                            "sensors and walk: docs/reliability.md) or narrow (bottles up to "
-                            f"2 kg on the top's centre, pushes down on the hind edge); default "
+                            "sensors and walk: docs/reliability.md), narrow (bottles up to "
+                            "2 kg on the top's centre, pushes down on the hind edge) or "
+                            "horizontal (the wide draw with every trial a horizontal push of "
+                            f"0-20 N for 0.2 s on a side, front or back face); default "
                             f"{DEFAULT_DRAW}")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 

@@ -237,8 +237,10 @@ SCHEMA: dict[str, Key] = {
                           "first order", "kg", ge=0.0),
     "impedance.damping": Key("float", "D of the hands' impedance along the face", "N s/m",
                              gt=0.0),
-    "impedance.stiffness": Key("float", "K of the hands' impedance along the face", "N/m",
-                               ge=0.0),
+    "impedance.stiffness": Key("float", "K of the hands' impedance along the face, vertically "
+                               "(world z)", "N/m", ge=0.0),
+    "impedance.horizontal_stiffness": Key("float", "K of the hands' impedance along the face, "
+                                          "horizontally (world x, y)", "N/m", ge=0.0),
     "impedance.max_offset_m": Key("float", "largest compliance offset of a hand", "m", gt=0.0),
     "arms.position_gain": Key("float", "sda5f: hand position feedback along the face", "1/s",
                               gt=0.0),

@@ -55,7 +55,8 @@ def controller_settings(config: Mapping, policy: str | None = None,
     imp = s.impedance
     imp.mass = np.full(3, float(config["impedance.mass"]))
     imp.damping = np.full(3, float(config["impedance.damping"]))
-    imp.stiffness = np.full(3, float(config["impedance.stiffness"]))
+    horizontal = float(config["impedance.horizontal_stiffness"])
+    imp.stiffness = np.array([horizontal, horizontal, float(config["impedance.stiffness"])])
     imp.max_offset_m = float(config["impedance.max_offset_m"])
     s.impedance = imp
     if arms is not None:

@@ -452,6 +452,26 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
     assert steps == {2, 3, 4, 5, 6}
     # The wide draw is the default one.
     assert sweep.draw_trial(5, 3, cfg) == draws[3]
+    # The horizontal draw: the same trials, every one a push of at most 20 N for 0.2 s,
+    # horizontal, on a side, front or back face, within 60 deg of its inward normal.
+    flat = [sweep.draw_trial(5, i, cfg, "horizontal") for i in range(200)]
+    forces = []
+    for d, h in zip(flat, draws):
+        draw, over = d["draw"], d["overrides"]
+        assert draw["kind"] == "push" and over["disturbance.bottle.mass"] == 0.0
+        assert draw["push_face"] in sweep_wide.HORIZONTAL_FACES
+        assert over["disturbance.push.duration"] == sweep_wide.HORIZONTAL_DURATION_S
+        forces.append(over["disturbance.push.force"])
+        direction = np.asarray(over["disturbance.push.direction"])
+        assert direction[2] == pytest.approx(0.0, abs=1e-12)
+        yaw = np.radians(over["box.initial_yaw_deg"])
+        body = np.array([[np.cos(yaw), np.sin(yaw), 0], [-np.sin(yaw), np.cos(yaw), 0],
+                         [0, 0, 1]]) @ direction
+        n = np.asarray({f[0]: f for f in sweep_wide.FACES}[draw["push_face"]][1], float)
+        assert -body @ n >= np.cos(np.radians(60.0)) - 1e-9
+        assert over["box.com_offset"] == h["overrides"]["box.com_offset"]  # the same world
+    assert 0.0 <= min(forces) and max(forces) <= sweep_wide.HORIZONTAL_FORCE_N
+    assert max(forces) > 0.9 * sweep_wide.HORIZONTAL_FORCE_N
     # On the robot the walk stays where its arms reach: a start yaw within its limit, fewer
     # steps; the rest of the draw is the hands plant's.
     limit, robot_steps = sweep_wide.PLANT_REACH["sda5f"]

@@ -340,7 +340,7 @@ def run_sweep(config: Config, *, plant: str = "hands", trials: int, seed: int,
     workers: local processes (default os.cpu_count()); ray_address: run as Ray tasks instead.
     policies: the controllers every draw is walked with (names in POLICIES, or "graph,ds,qs");
     the first is the one the others are paired against in the summary. draw: "narrow" or
-    "wide" (docs/reliability.md, "The draw", "The wide draw").
+    "wide" or "horizontal" (docs/reliability.md, "The narrow draw", "The wide draw").
     run_walk: the driver (default pivotcpp.experiments.driver.run_walk); a replacement must be
     picklable by reference (a module-level function) for the process pool.
     Raises SweepError (DIR holds another sweep, Ray cannot start) before running anything."""

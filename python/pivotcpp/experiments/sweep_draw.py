@@ -111,7 +111,7 @@ class SweepError(ValueError):
 
 
 # The draws a sweep can make (--draw): the narrow one below, and the wide one (sweep_wide).
-DRAWS = ("narrow", "wide")
+DRAWS = ("narrow", "wide", "horizontal")
 # What a sweep draws unless told (issue 14: the wide draw is the one a robot meets; the narrow
 # one stays for the figures measured with it).
 DEFAULT_DRAW = "wide"
@@ -121,7 +121,7 @@ def draw_variables(draw: str = DEFAULT_DRAW) -> tuple[tuple[str, float, float, s
     """What a draw draws: (name, low, high, meaning) of each uniform variable, in order."""
     if draw not in DRAWS:
         raise SweepError(f"--draw: unknown draw {draw!r}; choose from {', '.join(DRAWS)}")
-    return WIDE_VARIABLES if draw == "wide" else DRAW_VARIABLES
+    return DRAW_VARIABLES if draw == "narrow" else WIDE_VARIABLES
 
 
 def noise_available() -> bool:
@@ -138,11 +138,11 @@ def draw_trial(seed: int, index: int, nominal: Mapping[str, Any],
     friction.hand; for the wide draw, the sensor defaults and the graph's durations). The
     generator is seeded by (seed, index) alone, and every variable is drawn in every trial (an
     unused one is discarded), so a trial's draw depends on nothing else. draw: "narrow" (the
-    draw below) or "wide" (sweep_wide.draw_wide, which keeps the walk where ``plant``'s robot
-    reaches: sweep_wide.PLANT_REACH)."""
+    draw below), "wide" or "horizontal" (sweep_wide.draw_wide, which keeps the walk where
+    ``plant``'s robot reaches: sweep_wide.PLANT_REACH)."""
     rng = np.random.default_rng((int(seed), int(index)))
     if draw_variables(draw) is WIDE_VARIABLES:
-        return draw_wide(rng, nominal, plant)
+        return draw_wide(rng, nominal, plant, horizontal=draw == "horizontal")
     kind = "bottle" if rng.random() < 0.5 else "push"
     u = rng.random(len(DRAW_VARIABLES))
     v = {name: lo + float(x) * (hi - lo) for (name, lo, hi, _), x in zip(DRAW_VARIABLES, u)}

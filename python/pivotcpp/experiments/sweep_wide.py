@@ -150,8 +150,18 @@ def _push_direction(normal: np.ndarray, angle_deg: float, azimuth_deg: float) ->
     return math.cos(a) * inward + math.sin(a) * (math.cos(b) * t1 + math.sin(b) * t2)
 
 
+# The horizontal-push draw (--draw horizontal): the issue's push target, "horizontal pushes up to
+# 20 N for 0.2 s anywhere on the side, front and back faces", on the wide draw's boxes, model
+# errors, sensors and walks. The same variables, read differently: the force is push_force_n x
+# HORIZONTAL_FORCE_N / 60, the face one of HORIZONTAL_FACES, the direction the face's inward
+# normal turned about the vertical by push_angle_deg (to the side push_azimuth_deg's sign says).
+HORIZONTAL_FORCE_N = 20.0
+HORIZONTAL_DURATION_S = 0.2
+HORIZONTAL_FACES = ("front", "back", "left", "right")
+
+
 def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any],
-              plant: str = "hands") -> dict[str, Any]:
+              plant: str = "hands", horizontal: bool = False) -> dict[str, Any]:
     """One wide trial from ``rng`` (seeded by (seed, index)): {"draw": the record,
     "overrides": the configuration keys}. ``nominal``: the configuration whose sensor defaults
     the scales multiply and whose graph durations time the walk; ``plant``: whose reach bounds
@@ -159,6 +169,8 @@ def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any],
     max_yaw, steps_drawn = PLANT_REACH.get(plant, PLANT_REACH["hands"])
     kind = "bottle" if rng.random() < 0.5 else "push"
     u = rng.random(len(WIDE_VARIABLES))
+    if horizontal:
+        kind = "push"
     v = {name: lo + float(x) * (hi - lo) for (name, lo, hi, _), x in zip(WIDE_VARIABLES, u)}
     sim_seed = int(rng.integers(0, 2**31 - 1))
     box_name, size, mass, mu_table, mu_hand = _pick(v["box_pick"], boxes(nominal))
@@ -173,12 +185,22 @@ def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any],
     radius = float(nominal["disturbance.bottle.radius"])
     reach = [max(0.0, plant_size[0] / 2 - radius), max(0.0, plant_size[1] / 2 - radius)]
     bottle_xy = [v["bottle_x_frac"] * reach[0], v["bottle_y_frac"] * reach[1]]
-    face, normal, ax_u, ax_v = _pick(v["push_face_pick"], FACES)
+    faces = [f for f in FACES if f[0] in HORIZONTAL_FACES] if horizontal else FACES
+    face, normal, ax_u, ax_v = _pick(v["push_face_pick"], tuple(faces))
     n = np.asarray(normal, float)
     point = n * np.asarray(plant_size) / 2
     point[ax_u] = 0.9 * v["push_u"] * plant_size[ax_u] / 2
     point[ax_v] = 0.9 * v["push_v"] * plant_size[ax_v] / 2
-    direction = to_world @ _push_direction(n, v["push_angle_deg"], v["push_azimuth_deg"])
+    if horizontal:
+        v["push_force_n"] *= HORIZONTAL_FORCE_N / 60.0
+        v["push_duration_s"] = HORIZONTAL_DURATION_S
+        turn = math.radians(math.copysign(v["push_angle_deg"], v["push_azimuth_deg"]))
+        inward = -n
+        body = (math.cos(turn) * inward
+                + math.sin(turn) * np.array([-inward[1], inward[0], 0.0]))
+        direction = to_world @ body
+    else:
+        direction = to_world @ _push_direction(n, v["push_angle_deg"], v["push_azimuth_deg"])
     is_bottle, is_push = kind == "bottle", kind == "push"
     draw: dict[str, Any] = {
         "kind": kind,

@@ -14,8 +14,10 @@ namespace pivot::control {
 struct ImpedanceGains {
   Eigen::Vector3d mass{Eigen::Vector3d::Constant(1.0)};         ///< M, kg
   Eigen::Vector3d damping{Eigen::Vector3d::Constant(200.0)};    ///< D, N·s/m
-  /// K, N/m: a hand yields 1 mm per N of unplanned force along the face.
-  Eigen::Vector3d stiffness{Eigen::Vector3d::Constant(1000.0)};
+  /// K, N/m, per world axis (x, y horizontal; z vertical): a hand yields 1 mm per N of
+  /// unplanned force along the face (a load it does not know of sags it, as on the paper's
+  /// robot).
+  Eigen::Vector3d stiffness{1000.0, 1000.0, 1000.0};
   /// |e| is clamped to this per axis (a safety bound on how far the hand may yield), m.
   double max_offset_m = 0.02;
 
