@@ -347,18 +347,18 @@ void Controller::hand_commands(const Sensors& s, const Eigen::Matrix3d& R,
   // shared part beyond normal_hold_band_m, so a plant's normal spring (hands.kp_normal) leaves
   // the force control of an undisturbed walk alone, resists the box being carried sideways, and
   // never squeezes (docs/plant.md, "The ball drive").
-  Eigen::Vector3d targets[2];
+  Eigen::Vector3d targets[2], normals[2];
   double across[2];
   for (int i = 0; i < 2; ++i) {
-    const Eigen::Vector3d n = R * contact_[i].inward_normal_body;
+    normals[i] = R * contact_[i].inward_normal_body;
     targets[i] = box_target + R_ref * contact_[i].point_body -
                  settings_.ball_radius_m * (R_ref * contact_[i].inward_normal_body);
-    across[i] = n.dot(targets[i] - s.hand_position[i]);
+    across[i] = normals[i].dot(targets[i] - s.hand_position[i]);
   }
   for (int i = 0; i < 2; ++i) {
     HandCommand& hand = command.hand[i];
     const Eigen::Vector3d& target = targets[i];
-    const Eigen::Vector3d n = R * contact_[i].inward_normal_body;
+    const Eigen::Vector3d& n = normals[i];
 
     Eigen::Vector3d force = last_force_[i] + squeeze * n;
     force.z() += load_n_[i];

@@ -99,8 +99,7 @@ class BulletWorld:
         size = cfg.box_size
         vertices, indices, uvs, normals = tags.box_mesh(size)
         visual = p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices, uvs=uvs,
-                                     normals=normals, rgbaColor=[1, 1, 1, 1],
-                                     physicsClientId=c)
+                                     normals=normals, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         start = np.array([cfg.box_initial_position[0], cfg.box_initial_position[1],
                           cfg.table_height + size[2] / 2])
         start_quat = quat_from_euler(0.0, 0.0, math.radians(cfg.box_initial_yaw_deg))
