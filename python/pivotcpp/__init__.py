@@ -5,6 +5,13 @@ The C++ core (model, qp, mpc, graph, control, runtime) lives in the extension mo
 plant (``pivotcpp.sim``), the experiments and the command line (``pivotcpp``).
 """
 
+import os
+
+# MuJoCo picks its OpenGL backend when it is first imported: headless EGL (Mesa's software
+# renderer here) unless the user chose one. Set before anything imports mujoco (the mujoco
+# plant, pivotcpp.sim.mujoco_hands, checks it).
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 try:
     from . import _core
 except ImportError as exc:  # pragma: no cover - only when the extension was not built

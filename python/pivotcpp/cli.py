@@ -26,7 +26,7 @@ from pathlib import Path
 
 from .bench.solvers import SOLVERS
 from .experiments.sweep_draw import DEFAULT_DRAW, DEFAULT_POLICIES, DRAWS, POLICIES
-from .sim.plant import plant_names
+from .sim.plant import PLANTS, plant_names
 
 
 class _Parser(argparse.ArgumentParser):
@@ -141,6 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 RUN_SCENARIOS = ("sim", "exp1", "exp2", "exp3", "walk")
 RUN_PLANTS = plant_names()
+PLANT_HELP = "the simulated plant (default hands): " + "; ".join(
+    f"{name}, {PLANTS[name].doc}" for name in RUN_PLANTS)
 
 
 def _non_negative_int(text: str) -> int:
@@ -156,7 +158,7 @@ def _non_negative_int(text: str) -> int:
 def _add_run(commands) -> None:
     run = commands.add_parser(
         "run", help="walk the box in the simulator: the paper's scenarios",
-        description="Runs a walking scenario in the PyBullet plant and writes DIR/result.json "
+        description="Runs a walking scenario in a simulated plant and writes DIR/result.json "
                     "(docs/results-format.md) with its tables and figures. sim: the paper's "
                     "simulation (QS for one step, then DS for three); exp1: two steps DS only "
                     "and two QS only, Table 1 beside the paper's; walk: one walk as configured. "
@@ -169,8 +171,7 @@ def _add_run(commands) -> None:
                      metavar="KEY=VALUE",
                      help="override one key, the value in TOML (box.size=[0.5,0.35,0.25], "
                           "walk.policy=qs); repeatable, applied in order after --config")
-    run.add_argument("--plant", choices=RUN_PLANTS, default="hands",
-                     help="the simulated robot (default hands: two force-driven balls)")
+    run.add_argument("--plant", choices=RUN_PLANTS, default="hands", help=PLANT_HELP)
     run.add_argument("--out", type=Path, metavar="DIR",
                      help="output directory (default out/<scenario>)")
     run.add_argument("--seed", type=_non_negative_int, metavar="N", help="sets sim.seed")
@@ -279,8 +280,8 @@ def _run(args) -> int:
 def _add_sweep(commands) -> None:
     sweep = commands.add_parser(
         "sweep", help="Monte Carlo trials: random disturbances, each policy on the same draws",
-        description="Walks N trials, each a random bottle or push, box mass and frictions "
-                    "(+-20 %%) drawn from (seed, trial), with every policy of --policies "
+        description="Walks N trials, each a random bottle or push, box, model error, sensors "
+                    "and walk (--draw) drawn from (seed, trial), with every policy of --policies "
                     "(default: the switching controller and DS only) on the same draw, in "
                     "sensing mode (configs/exp3.toml). "
                     "Appends DIR/trials.jsonl as trials finish and resumes from it; writes "
@@ -303,8 +304,7 @@ def _add_sweep(commands) -> None:
                        help="a TOML file over configs/paper.toml and configs/exp3.toml")
     sweep.add_argument("--set", dest="overrides", action="append", default=[],
                        metavar="KEY=VALUE", help="override one key (TOML value); repeatable")
-    sweep.add_argument("--plant", choices=RUN_PLANTS, default="hands",
-                       help="the simulated robot (default hands)")
+    sweep.add_argument("--plant", choices=RUN_PLANTS, default="hands", help=PLANT_HELP)
     sweep.add_argument("--policies", default=",".join(DEFAULT_POLICIES), metavar="LIST",
                        help="comma-separated policies every draw is walked with, the first "
                             "paired against the others (default graph,ds; any of "

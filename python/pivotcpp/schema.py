@@ -265,6 +265,18 @@ SCHEMA: dict[str, Key] = {
                                    gt=0.0),
     "sda5f.contact_damping": Key("float", "ball contact damping", "N s/m", gt=0.0),
     "sda5f.effort_scale": Key("float", "motor force limits = URDF effort x this", gt=0.0),
+    "mujoco.solref_timeconst": Key("float", "mujoco plant: the contacts' solref time constant "
+                                   "(stiffness; at least 2 sim.dt, MuJoCo's own floor)", "s",
+                                   gt=0.0),
+    "mujoco.solref_dampratio": Key("float", "mujoco plant: the contacts' solref damping ratio "
+                                   "(1: critical)", gt=0.0),
+    "mujoco.solimp": Key("vec3", "mujoco plant: the contacts' solimp (dmin, dmax, width in m): "
+                         "the impedance from a touch to width deep", ge=0.0),
+    "mujoco.cone": Key("str", "mujoco plant: the friction cone", choices=("elliptic", "pyramidal")),
+    "mujoco.impratio": Key("float", "mujoco plant: frictional to normal impedance (larger: less "
+                           "creep of a loaded contact)", ge=1.0),
+    "mujoco.noslip_iterations": Key("int", "mujoco plant: iterations of MuJoCo's no-slip "
+                                    "post-solver (0: off)", ge=0, le=1000),
     "exp2.sweep_max_kg": Key("float", "exp2's sweep: bottle masses from 0 up to this", "kg",
                              ge=0.0),
     "exp2.sweep_seeds": Key("int", "the sweep's masses outside Table 2 are walked with the "

@@ -101,7 +101,7 @@ def test_no_two_modules_of_the_package_import_each_other():
                                     "pivotcpp.sim.config", "pivotcpp.sim.disturbances",
                                     "pivotcpp.experiments.sensing"])
 def test_engine_free_parts_import_no_physics_engine(module):
-    code = f"import sys, {module}; print('pybullet' in sys.modules)"
+    code = f"import sys, {module}; print('pybullet' in sys.modules or 'mujoco' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr
@@ -231,5 +231,5 @@ def test_a_plant_from_the_registry_is_driven_by_the_same_driver(monkeypatch):
             assert np.shape(first[f"hand{i}_{key}"]) == ((4,) if key == "quaternion" else (3,))
     assert first["status"] == "ok"
     assert not run.success and "rest pose within walk.timeout_s" in run.failure
-    with pytest.raises(ValueError, match="--plant must be one of hands, sda5f, fake"):
+    with pytest.raises(ValueError, match="--plant must be one of hands, sda5f, mujoco, fake"):
         registry.make_plant("robot", config)

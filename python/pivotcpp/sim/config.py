@@ -102,6 +102,13 @@ class PlantConfig:
     sda5f_contact_stiffness: float
     sda5f_contact_damping: float
     sda5f_effort_scale: float
+    # mujoco.* — the mujoco plant's contacts (pivotcpp.sim.mujoco_hands)
+    mujoco_solref_timeconst: float
+    mujoco_solref_dampratio: float
+    mujoco_solimp: tuple
+    mujoco_cone: str
+    mujoco_impratio: float
+    mujoco_noslip_iterations: int
     # camera.* — the fixed set of three cameras
     camera_rate_hz: float
     camera_width: int

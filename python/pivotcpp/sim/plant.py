@@ -106,6 +106,8 @@ PLANTS: dict[str, PlantSpec] = {
                        "PyBullet: two force-driven balls stand in for the arms"),
     "sda5f": PlantSpec("pivotcpp.sim.sda5f:Sda5fPlant", ("sda5f",),
                        "PyBullet: the SDA5F's velocity-controlled arms, IK, wrist sensors"),
+    "mujoco": PlantSpec("pivotcpp.sim.mujoco_hands:MujocoHandsPlant", (),
+                        "MuJoCo: the hands plant's world and ball drive in a second engine"),
 }
 
 
