@@ -4,8 +4,10 @@
     pivotcpp bench qp  [--instances N] [--sizes 30 90] [--json FILE] [--out DIR]
     (both: [--solvers NAME ...] [--no-progress])
     pivotcpp bench loop [--rates 500 1000] [--seconds S] [--json FILE] [--out DIR]
-    pivotcpp run sim|exp1|walk [--config FILE] [--set KEY=VALUE]... [--plant hands] [--out DIR]
-                               [--seed N] [--gui] [--video PATH] [--no-progress] [--realtime]
+    pivotcpp bench plant [--plants hands,mujoco] [--periods N] [--frames N] [--out DIR]
+    pivotcpp run sim|exp1|exp2|exp3|walk [--config FILE] [--set KEY=VALUE]...
+                 [--plant hands|sda5f|mujoco] [--out DIR] [--seed N] [--gui] [--video PATH]
+                 [--no-progress] [--realtime]
     pivotcpp sweep --trials N [--seed S] [--out DIR] [--workers K | --ray ADDRESS]
                    [--config FILE] [--set KEY=VALUE]... [--plant hands] [--no-progress]
 
@@ -134,6 +136,22 @@ def build_parser() -> argparse.ArgumentParser:
     vision.add_argument("--out", type=Path, metavar="DIR",
                         help="write bench_vision.json and bench_vision.md into this directory")
     vision.add_argument("--no-progress", action="store_true", help="no progress bar")
+    plant = kinds.add_parser(
+        "plant", help="the cost of a physics step and a camera frame in each engine",
+        description="Steps each plant with the hands holding the box and renders its cameras "
+                    "(at the configured size and at 640 x 480); reports p50/p99/max wall time "
+                    "per control period, per physics step and per camera frame.")
+    plant.add_argument("--plants", default="hands,mujoco", metavar="LIST",
+                       help=f"comma-separated plants (default hands,mujoco; any of "
+                            f"{', '.join(RUN_PLANTS)})")
+    plant.add_argument("--periods", type=_positive_int, default=200,
+                       help="control periods timed per plant (default 200)")
+    plant.add_argument("--frames", type=_positive_int, default=10,
+                       help="renders per camera and size (default 10)")
+    plant.add_argument("--json", type=Path, metavar="FILE", help="write the results as JSON here")
+    plant.add_argument("--out", type=Path, metavar="DIR",
+                       help="write bench_plant.json and bench_plant.md into this directory")
+    plant.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_run(commands)
     _add_sweep(commands)
     return parser
@@ -355,6 +373,16 @@ def _bench(args) -> int:
     from . import bench
 
     _check_outputs(args)
+    if args.kind == "plant":
+        from .bench import plant
+
+        names = [n.strip() for n in args.plants.split(",") if n.strip()]
+        unknown = [n for n in names if n not in RUN_PLANTS]
+        if not names or unknown:
+            raise UsageError(f"--plants {args.plants}: expected plants among "
+                             f"{', '.join(RUN_PLANTS)}")
+        return plant.main(args.json, args.out, plants=names, periods=args.periods,
+                          frames=args.frames, progress=not args.no_progress)
     if args.kind == "vision":
         from .bench import vision
 

@@ -55,6 +55,19 @@ def test_bench_qp_runs(tmp_path):
     assert all(row["failures"] == 0 for row in seq["solvers"] if row["solver"] != "osqp-warm")
 
 
+def test_bench_plant_times_both_engines(tmp_path):
+    proc = pivotcpp("bench", "plant", "--periods", "5", "--frames", "1", "--out",
+                    str(tmp_path), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "bench_plant.json").read_text())
+    assert [row["plant"] for row in doc["plants"]] == ["hands", "mujoco"]
+    for row in doc["plants"]:
+        assert row["control_period"]["samples"] == 5 and row["control_period"]["p50_ms"] > 0
+        assert row["render"]["full"]["size"] == [640, 480]
+        assert row["render"]["full"]["p50_ms"] > 0
+    assert "| mujoco |" in proc.stdout
+
+
 @pytest.mark.parametrize(
     "args, fragment",
     [
@@ -69,6 +82,8 @@ def test_bench_qp_runs(tmp_path):
         (["run", "exp3", "--realtime"], "sensing.enabled"),
         (["bench", "tick", "--repeats", "0"], "--repeats"),
         (["bench", "vision", "--frames", "0"], "--frames"),
+        (["bench", "plant", "--plants", "hands,ode"], "--plants"),
+        (["bench", "plant", "--periods", "0"], "--periods"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args, fragment):
