@@ -408,6 +408,11 @@ SCHEMA: dict[str, Key] = {
                        "controller's model", "m/s^2", ge=0.0, le=100.0),
     "sim.solver_iterations": Key("int", "plant: the physics engine's contact solver "
                                  "iterations per step", ge=1, le=10000),
+    "sim.contact_measure": Key("str", "plant: how measure() finds the box's vertices on the "
+                               "table: contacts (the engine's contact points within "
+                               "hands.contact_tolerance) or gap (every vertex within "
+                               "hands.contact_tolerance of the top, touching or not)",
+                               choices=("contacts", "gap")),
     "sim.settle_steps": Key("int", "plant: physics steps reset() runs while the contacts form, "
                             "before the first sensors", ge=1, le=100000),
     "sim.seed": Key("int", "seed of every random choice in a run", ge=0),

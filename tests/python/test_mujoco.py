@@ -165,3 +165,31 @@ def test_the_mjcf_is_generated_from_the_configuration():
 def test_the_mujoco_plant_refuses_a_gui_with_a_way_out():
     with pytest.raises(PlantConfigError, match="sim.gui.*headless.*--plant hands"):
         make_plant("mujoco", {"sim.gui": True})
+
+
+@pytest.mark.parametrize("plant_name, contacts", [("hands", [0, 1, 2, 3]), ("mujoco", [])])
+def test_a_box_held_just_above_the_table_is_on_it_by_the_gap_measure(plant_name, contacts):
+    """sim.contact_measure: the balls, on the faces' centres (hands.contact_ahead = 0), lift
+    the box 0.2-0.4 mm (their feedforward carries its weight). By the gap all four bottom
+    vertices are on the table in either engine (within hands.contact_tolerance = 1 mm). By
+    the contacts, MuJoCo has none (it reports contacts while shapes overlap) and Bullet keeps
+    all four: its contact manifold keeps a point from its touch until it is farther than the
+    tolerance (docs/plant.md, "Which vertices are on the table")."""
+    found = {}
+    for measure in ("contacts", "gap"):
+        with make_plant(plant_name, {"sim.contact_measure": measure,
+                                     "hands.contact_ahead": 0.0}) as plant:
+            plant.reset()
+            pos, quat = plant.box_state()[:2]
+            weight = {i: np.array([0.0, 0.0, plant.config.box_mass * G / 2]) for i in (1, 2)}
+            lifted = pos + np.array([0.0, 0.0, 4e-4])
+            for _ in range(30):
+                plant.step(plant.command_following_box(lifted, quat, squeeze_n=30.0,
+                                                       extra_force=weight))
+            truth = plant.measure()
+        height = truth["box_position"][2] - plant.config.box_size[2] / 2 - 0.8
+        assert 1e-4 < height < 8e-4, height
+        assert not truth["table_contact_normal_force"] or max(
+            truth["table_contact_normal_force"].values()) == 0.0
+        found[measure] = truth["table_contact_vertices"]
+    assert found == {"contacts": contacts, "gap": [0, 1, 2, 3]}

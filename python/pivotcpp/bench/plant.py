@@ -4,8 +4,9 @@ For each plant of ``--plants`` (default: the two engines' hands plants, ``hands`
 ``mujoco``): the wall time of one control period (``plant.step``: sim.control_period_s of
 physics steps with the ball drive, the hands holding the box and squeezing), reported per
 physics step too, and of one camera frame (``plant.render`` of each camera, at the run's
-configured size and at 640 × 480, after one untimed frame that builds the renderer). p50 / p99 / max over the samples. A benchmark, not a test:
-the times depend on the machine and on what else runs on it.
+configured size and at 640 × 480, after one untimed frame that builds the renderer). p50 / p99
+/ max over the samples. A benchmark, not a test: the times depend on the machine and on what
+else runs on it.
 """
 
 from __future__ import annotations

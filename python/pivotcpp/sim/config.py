@@ -125,6 +125,7 @@ class PlantConfig:
     sim_solver_iterations: int
     sim_gravity: float
     sim_settle_steps: int
+    sim_contact_measure: str
     sim_gui: bool
 
     @property

@@ -52,9 +52,10 @@ from .rotation import (
     quat_to_matrix,
     rotvec_to_quat,
 )
-from .world import _TIME_EPS_S, _VERTEX_MATCH_M, _pixels, box_vertices_body
+from .world import _TIME_EPS_S, _VERTEX_MATCH_M, _pixels, box_vertices_body, vertices_within_gap
 
 __all__ = ["MujocoCamera", "MujocoHandsPlant", "coulomb_slide", "mjcf"]
+
 
 class MujocoHandsPlant:
     """Box on a table held by two force-driven balls, in MuJoCo.
@@ -286,24 +287,31 @@ class MujocoHandsPlant:
         pos, quat, lin, ang = self.box_state()
         R = quat_to_matrix(quat)
         vertices = pos + box_vertices_body(self.config.box_size) @ R.T
-        # A vertex is on the table when it is within hands.contact_tolerance of the top (and
-        # over the table): the Bullet plants count a contact point up to that gap, while
-        # MuJoCo reports contacts only once the shapes overlap (docs/plant.md). The normal
-        # forces are the contacts' on the box, each given to the vertex it is at.
+        # The vertices on the table: MuJoCo's box-table contacts within the tolerance (it
+        # reports contacts once the shapes overlap, as Bullet's manifold does in practice), or
+        # with sim.contact_measure = "gap" every vertex within the tolerance of the top
+        # (docs/plant.md, "Which vertices are on the table").
         cfg = self.config
-        over = np.all(np.abs(vertices[:, :2] - np.asarray(cfg.table_center, float))
-                      <= np.asarray(cfg.table_size, float) / 2, axis=1)
-        on_table = over & (vertices[:, 2] - cfg.table_height <= cfg.hands_contact_tolerance)
-        positions = {int(v): np.array([vertices[v, 0], vertices[v, 1], cfg.table_height])
-                     for v in np.flatnonzero(on_table)}
-        normal_forces, other = {}, 0
-        for force, point, _ in self._contact_forces(self.table_geom, self.box_geom):
+        on_table = np.zeros(8, bool)
+        positions, normal_forces, other = {}, {}, 0
+        for force, point, dist in self._contact_forces(self.table_geom, self.box_geom):
+            if dist > cfg.hands_contact_tolerance:
+                continue
             distance = np.linalg.norm(vertices - point, axis=1)
             v = int(np.argmin(distance))
-            if distance[v] > _VERTEX_MATCH_M or not on_table[v]:
+            if distance[v] > _VERTEX_MATCH_M:
                 other += 1
                 continue
+            on_table[v] = True
+            positions.setdefault(v, []).append(point)
             normal_forces[v] = normal_forces.get(v, 0.0) + float(force[2])
+        if cfg.sim_contact_measure == "gap":
+            near = vertices_within_gap(vertices, cfg) & ~on_table
+            for v in np.flatnonzero(near):
+                positions[int(v)] = [np.array([vertices[v, 0], vertices[v, 1],
+                                               cfg.table_height])]
+            on_table |= near
+        positions = {v: np.mean(ps, axis=0) for v, ps in positions.items()}
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
         out = {"t": self._t, "box_position": pos, "box_quaternion": quat,
                "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,

@@ -16,7 +16,7 @@ from .camera import Camera, camera_views
 from .config import PlantConfig
 from .rotation import euler_from_matrix, quat_from_euler, quat_to_matrix
 
-__all__ = ["BulletWorld", "box_inertia_diagonal", "box_vertices_body"]
+__all__ = ["BulletWorld", "box_inertia_diagonal", "box_vertices_body", "vertices_within_gap"]
 
 _VERTEX_MATCH_M = 5e-3  # a box–table contact point this close to a vertex belongs to it
 _TIME_EPS_S = 1e-9  # plant times add up control periods: compare with this slack
@@ -33,6 +33,16 @@ def box_inertia_diagonal(size, mass) -> np.ndarray:
     """Solid box about its centre: m/12 (y² + z², x² + z², x² + y²)."""
     x, y, z = size
     return mass / 12.0 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
+
+
+def vertices_within_gap(vertices, config: PlantConfig) -> np.ndarray:
+    """(8,) bools: the vertices (8 × 3, world) over the table and at most
+    hands.contact_tolerance above its top, touching it or not (``sim.contact_measure = "gap"``,
+    the same in every engine; docs/plant.md, "Which vertices are on the table")."""
+    v = np.asarray(vertices, float)
+    over = np.all(np.abs(v[:, :2] - np.asarray(config.table_center, float))
+                  <= np.asarray(config.table_size, float) / 2, axis=1)
+    return over & (v[:, 2] - config.table_height <= config.hands_contact_tolerance)
 
 
 def _pixels(name: str, value) -> int:
@@ -269,6 +279,12 @@ class BulletWorld:
             on_table[v] = True
             positions.setdefault(v, []).append(on_table_pt)
             normal_forces[v] = normal_forces.get(v, 0.0) + pt[9]
+        if self.config.sim_contact_measure == "gap":
+            near = vertices_within_gap(vertices, self.config) & ~on_table
+            for v in np.flatnonzero(near):
+                positions[int(v)] = [np.array([vertices[v, 0], vertices[v, 1],
+                                               self.config.table_height])]
+            on_table |= near
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
         return {"t": t, "box_position": pos, "box_quaternion": quat,
                 "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,
