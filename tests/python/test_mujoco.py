@@ -193,3 +193,23 @@ def test_a_box_held_just_above_the_table_is_on_it_by_the_gap_measure(plant_name,
             truth["table_contact_normal_force"].values()) == 0.0
         found[measure] = truth["table_contact_vertices"]
     assert found == {"contacts": contacts, "gap": [0, 1, 2, 3]}
+
+
+def test_the_engine_probe_prints_the_docs_coulomb_rows():
+    """tools/engine_probe.py (the commands docs/plant.md and docs/results.md quote) runs: the
+    slides it prints follow Coulomb's law as the test above asserts."""
+    import os
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root / "python"))
+    out = subprocess.run([sys.executable, str(root / "tools" / "engine_probe.py"), "coulomb"],
+                         capture_output=True, text=True, timeout=120, env=env, cwd=root)
+    assert out.returncode == 0, out.stderr
+    rows = re.findall(r"([\d.]+) x mu m g: slid\s+([-\d.]+) mm, Coulomb\s+([\d.]+) mm", out.stdout)
+    assert [r[0] for r in rows] == ["0.5", "0.9", "1.1", "1.25"]
+    for _, slid, coulomb in rows:
+        assert abs(float(slid) - float(coulomb)) <= 0.015 * float(coulomb) + 0.01

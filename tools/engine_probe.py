@@ -1,0 +1,116 @@
+"""Probes behind docs/plant.md's and docs/results.md's engine comparisons (PyBullet `hands`
+against MuJoCo `mujoco`). Each prints what the docs quote.
+
+    python tools/engine_probe.py coulomb [KEY=VALUE ...]
+        the box alone on the table pushed by 0.5, 0.9, 1.1 and 1.25 × μ m g for 0.5 s: how far it
+        slid beside Coulomb's law (pivotcpp.sim.mujoco_world.coulomb_slide), MuJoCo only
+    python tools/engine_probe.py grip PLANT [KEY=VALUE ...]
+        the balls lift the box 1 cm and hold it by friction for 2 s (squeeze 30 N, their
+        feedforward carrying its weight): where the box hangs below the balls and how fast it
+        creeps
+    python tools/engine_probe.py landing PLANT VERTEX OVERLAY POLICY T_MIN [KEY=VALUE ...]
+        one walk (configs/OVERLAY.toml, walk.policy = POLICY): the bottom vertex VERTEX (bit 0:
+        +x, bit 1: +y) around its first touchdown after T_MIN s, every other tick: its height
+        above the table, where it is against its first sample on the table, whether measure()
+        has it on the table, and the reference Euler angles
+
+Run from the repository root with the package importable (``make setup``, or
+``PYTHONPATH=python``).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+
+def coulomb(overrides: dict) -> None:
+    from pivotcpp.sim.mujoco_world import coulomb_slide
+
+    for ratio in (0.5, 0.9, 1.1, 1.25):
+        out = coulomb_slide(overrides, ratio, 0.5)
+        print(f"{ratio:4} x mu m g: slid {out['slid_m'] * 1e3:9.4f} mm, Coulomb "
+              f"{out['coulomb_m'] * 1e3:9.4f} mm")
+
+
+def grip(plant_name: str, overrides: dict) -> None:
+    from pivotcpp.sim.config import resolve_config
+    from pivotcpp.sim.plant import make_plant
+
+    mass = resolve_config(overrides)["box.mass"]
+    for label, box_mass in (("as configured", mass), ("1 kg heavier", mass + 1.0)):
+        cfg = {"hands.contact_ahead": 0.0, **overrides, "box.mass": box_mass}
+        with make_plant(plant_name, cfg) as plant:
+            plant.reset()
+            pos, quat = plant.box_state()[:2]
+            g = plant.config.sim_gravity
+            weight = {i: np.array([0.0, 0.0, box_mass * g / 2]) for i in (1, 2)}
+            below = []
+            for _ in range(200):
+                s = plant.step(plant.command_following_box(pos + [0, 0, 0.01], quat,
+                                                           squeeze_n=30.0, extra_force=weight))
+                below.append(s["hand1_position"][2] - plant.box_state()[0][2])
+        below = 1e3 * np.array(below)
+        print(f"{plant_name}, {label} ({box_mass:.2f} kg): the box hangs {below[49]:.3f} mm "
+              f"below the balls at 0.5 s, {below[199]:.3f} mm at 2.0 s (creep "
+              f"{(below[199] - below[49]) / 1.5 * 1e3:.0f} um/s)")
+
+
+def landing(plant_name: str, vertex: int, overlay: str, policy: str, t_min: float,
+            overrides: list) -> None:
+    from pivotcpp.config import load_config
+    from pivotcpp.experiments import measure
+    from pivotcpp.experiments.driver import run_walk
+
+    samples = []
+    add = measure.Series.add
+
+    def recording(self, t, truth, command, sensors):
+        samples.append((t, truth["box_vertices"][vertex].copy(),
+                        bool(truth["vertex_on_table"][vertex]), int(command["node"]),
+                        np.degrees(np.asarray(command["euler_reference"]))))
+        return add(self, t, truth, command, sensors)
+
+    measure.Series.add = recording
+    try:
+        cfg = load_config(None, [f"walk.policy={policy}", *overrides], overlays=(overlay,))
+        record = run_walk(cfg, plant_name, "probe", policy)
+    finally:
+        measure.Series.add = add
+    table = cfg["table.height"]
+    print(f"{plant_name}: success {record.success}; {record.failure or ''}")
+    first = next(k for k, s in enumerate(samples) if s[0] > t_min and s[2])
+    anchor = samples[first][1]
+    print(f"vertex {vertex} first on the table at {samples[first][0]:.2f} s")
+    for t, v, on, node, ref in samples[max(0, first - 8):first + 24:2]:
+        print(f"{t:5.2f} s  height {(v[2] - table) * 1e3:6.2f} mm  along the table "
+              f"({(v[0] - anchor[0]) * 1e3:6.2f}, {(v[1] - anchor[1]) * 1e3:6.2f}) mm  "
+              f"on the table {int(on)}  node {node}  reference {np.round(ref, 2)} deg")
+
+
+def _pairs(args) -> dict:
+    import tomllib
+
+    out = {}
+    for arg in args:
+        key, _, value = arg.partition("=")
+        out[key] = tomllib.loads(f"v = {value}")["v"]
+    return out
+
+
+def main(argv) -> int:
+    if not argv or argv[0] not in ("coulomb", "grip", "landing"):
+        print(__doc__)
+        return 2
+    if argv[0] == "coulomb":
+        coulomb(_pairs(argv[1:]))
+    elif argv[0] == "grip":
+        grip(argv[1], _pairs(argv[2:]))
+    else:
+        landing(argv[1], int(argv[2]), argv[3], argv[4], float(argv[5]), argv[6:])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
