@@ -18,6 +18,7 @@ import numpy as np
 
 from . import disturbances as disturbance_kinds
 from .config import PlantConfig, resolve_config
+from .plant import ClosingPlant
 from .rotation import quat_to_matrix
 from .world import BulletWorld
 
@@ -35,7 +36,7 @@ def hand_contact_body(config: PlantConfig, hand: int) -> np.ndarray:
     return np.array([config.hands_contact_ahead, -half_y if hand == 1 else half_y, 0.0])
 
 
-class BulletPlant:
+class BulletPlant(ClosingPlant):
     """World + drive + disturbances. ``with HandsPlant(cfg) as plant: ...``"""
 
     name = "bullet"
@@ -81,17 +82,6 @@ class BulletPlant:
         if world is not None:
             world.close()
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001 - interpreter shutdown
-            pass
 
     # ------------------------------------------------------------------ stepping
     def reset(self) -> dict:

@@ -30,8 +30,8 @@ from .bullet_plant import HANDS, INWARD_NORMAL_BODY, START_GAP_M, BulletPlant
 from .rotation import orientation_error, quat_multiply, quat_to_matrix, rotvec_to_quat
 from .world import box_inertia_diagonal, box_vertices_body
 
-__all__ = ["HANDS", "BallHands", "CommandTypeError", "HandsPlant", "box_inertia_diagonal",
-           "box_vertices_body", "command_array"]
+__all__ = ["HANDS", "BallHands", "CommandTypeError", "HandsPlant", "ball_wrench",
+           "box_inertia_diagonal", "box_vertices_body", "command_array"]
 
 _COMMAND_SHAPES = (("position", 3), ("velocity", 3), ("quaternion", 4), ("force", 3),
                    ("normal", 3))
@@ -87,6 +87,28 @@ def parse_hand_commands(command: Mapping) -> dict:
             hand[name] = arr
         parsed[i] = hand
     return parsed
+
+
+def ball_wrench(cfg, hand: dict, tau: float, omega_ref, pos, orn, lin, ang) -> tuple:
+    """(force, torque) on one ball for the next physics step, world (the drive of this module's
+    docstring; every engine's hands plant applies it): ``hand`` the ball's parsed command,
+    ``tau`` the time into the control period, ``omega_ref`` the commanded angular velocity (None:
+    0), the ball's position, quaternion (x, y, z, w), linear and angular velocity."""
+    n = hand["normal"]
+    err_p = hand["position"] + hand["velocity"] * tau - pos
+    err_v = hand["velocity"] - lin
+    tangential = cfg.hands_kp_tangential * err_p + cfg.hands_kd_tangential * err_v + hand["force"]
+    tangential -= (tangential @ n) * n
+    normal = (hand["force"] @ n + cfg.hands_kd_normal * (err_v @ n)
+              + cfg.hands_kp_normal * (err_p @ n))
+    force = tangential + normal * n
+    force[2] += cfg.hands_ball_mass * cfg.sim_gravity
+    w_ref = np.zeros(3) if omega_ref is None else omega_ref
+    q_target = (quat_multiply(rotvec_to_quat(w_ref * tau), hand["quaternion"]) if tau
+                else hand["quaternion"])
+    torque = (cfg.hands_kp_orientation * orientation_error(q_target, orn)
+              + cfg.hands_kd_orientation * (w_ref - ang))
+    return force, torque
 
 
 class BallHands:
@@ -169,25 +191,11 @@ class BallHands:
     def _drive(self, cmd: dict, tau: float, omega_ref: dict) -> None:
         cfg, c = self.plant.config, self.plant.world.client
         for i, ball in self.ball_ids.items():
-            hand = cmd[i]
             pos, orn = p.getBasePositionAndOrientation(ball, physicsClientId=c)
             lin, ang = p.getBaseVelocity(ball, physicsClientId=c)
-            pos, lin, ang = np.array(pos), np.array(lin), np.array(ang)
-            n = hand["normal"]
-            err_p = hand["position"] + hand["velocity"] * tau - pos
-            err_v = hand["velocity"] - lin
-            tangential = (cfg.hands_kp_tangential * err_p + cfg.hands_kd_tangential * err_v
-                          + hand["force"])
-            tangential -= (tangential @ n) * n
-            normal = (hand["force"] @ n + cfg.hands_kd_normal * (err_v @ n)
-                      + cfg.hands_kp_normal * (err_p @ n))
-            force = tangential + normal * n
-            force[2] += cfg.hands_ball_mass * cfg.sim_gravity
-            w_ref = omega_ref.get(i, np.zeros(3))
-            q_target = (quat_multiply(rotvec_to_quat(w_ref * tau), hand["quaternion"]) if tau
-                        else hand["quaternion"])
-            torque = (cfg.hands_kp_orientation * orientation_error(q_target, orn)
-                      + cfg.hands_kd_orientation * (w_ref - ang))
+            pos = np.array(pos)
+            force, torque = ball_wrench(cfg, cmd[i], tau, omega_ref.get(i), pos, orn,
+                                        np.array(lin), np.array(ang))
             p.applyExternalForce(ball, -1, force.tolist(), pos.tolist(), p.WORLD_FRAME,
                                  physicsClientId=c)
             p.applyExternalTorque(ball, -1, torque.tolist(), p.WORLD_FRAME, physicsClientId=c)

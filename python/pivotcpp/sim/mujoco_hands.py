@@ -33,7 +33,7 @@ from . import disturbances as disturbance_kinds
 from .bullet_plant import HANDS, hand_contact_body
 from .camera import Camera
 from .config import PlantConfig, PlantConfigError, resolve_config
-from .hands import parse_hand_commands
+from .hands import ball_wrench, parse_hand_commands
 from .mujoco_world import (
     GEOM,
     MujocoCamera,
@@ -45,19 +45,25 @@ from .mujoco_world import (
     wxyz,
     xyzw,
 )
+from .plant import ClosingPlant
 from .rotation import (
     euler_from_matrix,
     orientation_error,
-    quat_multiply,
     quat_to_matrix,
-    rotvec_to_quat,
 )
-from .world import _TIME_EPS_S, _VERTEX_MATCH_M, _pixels, box_vertices_body, vertices_within_gap
+from .world import (
+    _TIME_EPS_S,
+    _VERTEX_MATCH_M,
+    _pixels,
+    box_vertices_body,
+    push_entry,
+    vertices_within_gap,
+)
 
 __all__ = ["MujocoCamera", "MujocoHandsPlant", "coulomb_slide", "mjcf"]
 
 
-class MujocoHandsPlant:
+class MujocoHandsPlant(ClosingPlant):
     """Box on a table held by two force-driven balls, in MuJoCo.
     ``with MujocoHandsPlant(cfg) as plant: ...`` (pivotcpp.sim.plant.Plant)."""
 
@@ -96,17 +102,6 @@ class MujocoHandsPlant:
         self.model = self.data = self.spec = None
         self._open = False
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001 - interpreter shutdown
-            pass
 
     def _compiled(self, model, data) -> None:
         """A (re)compiled model: the ids every call uses, renderers dropped (they hold the
@@ -211,27 +206,11 @@ class MujocoHandsPlant:
 
     def _drive(self, cmd: dict, tau: float, omega_ref: dict) -> None:
         """The force and torque on each ball for the next physics step (pivotcpp.sim.hands)."""
-        cfg, d = self.config, self.data
         for i, ball in self.ball_bodies.items():
-            hand = cmd[i]
-            pos, orn, lin, ang = self._body_state(ball)
-            n = hand["normal"]
-            err_p = hand["position"] + hand["velocity"] * tau - pos
-            err_v = hand["velocity"] - lin
-            tangential = (cfg.hands_kp_tangential * err_p + cfg.hands_kd_tangential * err_v
-                          + hand["force"])
-            tangential -= (tangential @ n) * n
-            normal = (hand["force"] @ n + cfg.hands_kd_normal * (err_v @ n)
-                      + cfg.hands_kp_normal * (err_p @ n))
-            force = tangential + normal * n
-            force[2] += cfg.hands_ball_mass * cfg.sim_gravity
-            w_ref = omega_ref.get(i, np.zeros(3))
-            q_target = (quat_multiply(rotvec_to_quat(w_ref * tau), hand["quaternion"]) if tau
-                        else hand["quaternion"])
-            torque = (cfg.hands_kp_orientation * orientation_error(q_target, orn)
-                      + cfg.hands_kd_orientation * (w_ref - ang))
-            d.xfrc_applied[ball, :3] = force
-            d.xfrc_applied[ball, 3:] = torque
+            force, torque = ball_wrench(self.config, cmd[i], tau, omega_ref.get(i),
+                                        *self._body_state(ball))
+            self.data.xfrc_applied[ball, :3] = force
+            self.data.xfrc_applied[ball, 3:] = torque
 
     # ------------------------------------------------------------------ contacts
     def _contact_forces(self, geom: int, other: int):
@@ -382,22 +361,8 @@ class MujocoHandsPlant:
         ``point_body`` (fixed on the box, box frame; default: its centre of mass) during the next
         ``duration_s`` seconds, every physics step."""
         self._require_built()
-        force = np.asarray(force_world, float)
-        if force.shape != (3,) or not np.all(np.isfinite(force)):
-            raise ValueError(f"force_world: expected 3 finite numbers, got {force_world!r}")
-        if point_world is not None and point_body is not None:
-            raise ValueError("give point_world or point_body, not both")
-        points = {}
-        for name, value in (("point_world", point_world), ("point_body", point_body)):
-            arr = None if value is None else np.asarray(value, float)
-            if arr is not None and (arr.shape != (3,) or not np.all(np.isfinite(arr))):
-                raise ValueError(f"{name}: expected 3 finite numbers, got {value!r}")
-            points[name] = arr
-        if not duration_s > 0:
-            raise ValueError(f"duration_s must be > 0, got {duration_s}")
-        self._pushes.append([force, points["point_world"],
-                             max(1, int(round(duration_s / self.config.sim_dt))),
-                             points["point_body"]])
+        self._pushes.append(push_entry(force_world, duration_s, point_body, point_world,
+                                       self.config.sim_dt))
 
     def add_box_force(self, force_world, point_world=None, duration_s=None, *,
                       point_body=None) -> None:

@@ -24,7 +24,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["PLANTS", "Plant", "PlantSpec", "make_plant", "plant_names", "plant_overlays"]
+__all__ = ["PLANTS", "ClosingPlant", "Plant", "PlantSpec", "make_plant", "plant_names",
+           "plant_overlays"]
 
 
 @runtime_checkable
@@ -84,6 +85,23 @@ class Plant(Protocol):
     def push_box(self, force_world, duration_s: float, point_body=None) -> None:
         """Applies ``force_world`` (N) at ``point_body`` (box frame, fixed on the box; None: the
         centre of mass) on every physics step of the next ``duration_s`` seconds."""
+
+
+class ClosingPlant:
+    """The ``with`` protocol of every plant: ``close()`` on leaving the block, and when the
+    plant is collected. A plant class provides ``close()`` (safe to call twice)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
 
 
 @dataclass(frozen=True)

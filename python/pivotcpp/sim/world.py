@@ -45,6 +45,26 @@ def vertices_within_gap(vertices, config: PlantConfig) -> np.ndarray:
     return over & (v[:, 2] - config.table_height <= config.hands_contact_tolerance)
 
 
+def push_entry(force_world, duration_s, point_body, point_world, dt: float) -> list:
+    """A push as every plant keeps it, checked: [force (3), world point or None, physics steps
+    left, body point or None]; ValueError naming the argument that is wrong."""
+    force = np.asarray(force_world, float)
+    if force.shape != (3,) or not np.all(np.isfinite(force)):
+        raise ValueError(f"force_world: expected 3 finite numbers, got {force_world!r}")
+    if point_world is not None and point_body is not None:
+        raise ValueError("give point_world or point_body, not both")
+    points = {}
+    for name, value in (("point_world", point_world), ("point_body", point_body)):
+        arr = None if value is None else np.asarray(value, float)
+        if arr is not None and (arr.shape != (3,) or not np.all(np.isfinite(arr))):
+            raise ValueError(f"{name}: expected 3 finite numbers, got {value!r}")
+        points[name] = arr
+    if not duration_s > 0:
+        raise ValueError(f"duration_s must be > 0, got {duration_s}")
+    return [force, points["point_world"], max(1, int(round(duration_s / dt))),
+            points["point_body"]]
+
+
 def _pixels(name: str, value) -> int:
     """An image dimension given to render(): an integer in 1..4096 (camera.width's range)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
@@ -153,22 +173,8 @@ class BulletWorld:
         """Push the box with ``force_world`` (N) at ``point_world`` (fixed in the world) or
         ``point_body`` (fixed on the box, box frame; default: its centre of mass) during the next
         ``duration_s`` seconds, every physics step."""
-        force = np.asarray(force_world, float)
-        if force.shape != (3,) or not np.all(np.isfinite(force)):
-            raise ValueError(f"force_world: expected 3 finite numbers, got {force_world!r}")
-        if point_world is not None and point_body is not None:
-            raise ValueError("give point_world or point_body, not both")
-        points = {}
-        for name, value in (("point_world", point_world), ("point_body", point_body)):
-            arr = None if value is None else np.asarray(value, float)
-            if arr is not None and (arr.shape != (3,) or not np.all(np.isfinite(arr))):
-                raise ValueError(f"{name}: expected 3 finite numbers, got {value!r}")
-            points[name] = arr
-        if not duration_s > 0:
-            raise ValueError(f"duration_s must be > 0, got {duration_s}")
-        self._pushes.append([force, points["point_world"],
-                             max(1, int(round(duration_s / self.config.sim_dt))),
-                             points["point_body"]])
+        self._pushes.append(push_entry(force_world, duration_s, point_body, point_world,
+                                       self.config.sim_dt))
 
     def _apply_pushes(self) -> None:
         c = self.client
