@@ -51,14 +51,7 @@ from .rotation import (
     orientation_error,
     quat_to_matrix,
 )
-from .world import (
-    _TIME_EPS_S,
-    _VERTEX_MATCH_M,
-    _pixels,
-    box_vertices_body,
-    push_entry,
-    vertices_within_gap,
-)
+from .world import _TIME_EPS_S, _pixels, box_vertices_body, push_entry, table_vertices
 
 __all__ = ["MujocoCamera", "MujocoHandsPlant", "coulomb_slide", "mjcf"]
 
@@ -270,27 +263,10 @@ class MujocoHandsPlant(ClosingPlant):
         # reports contacts once the shapes overlap, as Bullet's manifold does in practice), or
         # with sim.contact_measure = "gap" every vertex within the tolerance of the top
         # (docs/plant.md, "Which vertices are on the table").
-        cfg = self.config
-        on_table = np.zeros(8, bool)
-        positions, normal_forces, other = {}, {}, 0
-        for force, point, dist in self._contact_forces(self.table_geom, self.box_geom):
-            if dist > cfg.hands_contact_tolerance:
-                continue
-            distance = np.linalg.norm(vertices - point, axis=1)
-            v = int(np.argmin(distance))
-            if distance[v] > _VERTEX_MATCH_M:
-                other += 1
-                continue
-            on_table[v] = True
-            positions.setdefault(v, []).append(point)
-            normal_forces[v] = normal_forces.get(v, 0.0) + float(force[2])
-        if cfg.sim_contact_measure == "gap":
-            near = vertices_within_gap(vertices, cfg) & ~on_table
-            for v in np.flatnonzero(near):
-                positions[int(v)] = [np.array([vertices[v, 0], vertices[v, 1],
-                                               cfg.table_height])]
-            on_table |= near
-        positions = {v: np.mean(ps, axis=0) for v, ps in positions.items()}
+        contacts = [(point, point, force[2], dist) for force, point, dist
+                    in self._contact_forces(self.table_geom, self.box_geom)]
+        on_table, positions, normal_forces, other = table_vertices(vertices, contacts,
+                                                                   self.config)
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
         out = {"t": self._t, "box_position": pos, "box_quaternion": quat,
                "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,

@@ -16,7 +16,8 @@ from .camera import Camera, camera_views
 from .config import PlantConfig
 from .rotation import euler_from_matrix, quat_from_euler, quat_to_matrix
 
-__all__ = ["BulletWorld", "box_inertia_diagonal", "box_vertices_body", "vertices_within_gap"]
+__all__ = ["BulletWorld", "box_inertia_diagonal", "box_vertices_body", "push_entry",
+           "table_vertices", "vertices_within_gap"]
 
 _VERTEX_MATCH_M = 5e-3  # a box–table contact point this close to a vertex belongs to it
 _TIME_EPS_S = 1e-9  # plant times add up control periods: compare with this slack
@@ -43,6 +44,34 @@ def vertices_within_gap(vertices, config: PlantConfig) -> np.ndarray:
     over = np.all(np.abs(v[:, :2] - np.asarray(config.table_center, float))
                   <= np.asarray(config.table_size, float) / 2, axis=1)
     return over & (v[:, 2] - config.table_height <= config.hands_contact_tolerance)
+
+
+def table_vertices(vertices, contacts, config: PlantConfig) -> tuple:
+    """Which of the box's vertices (8 × 3, world) are on the table, from the engine's box-table
+    ``contacts`` [(point on the box, point on the table, normal force on the box, distance)]:
+    (on_table (8,) bools, {vertex: mean contact point}, {vertex: summed normal force}, the
+    number of contact points at no vertex). A contact within hands.contact_tolerance belongs to
+    the vertex within 5 mm of it; with ``sim.contact_measure = "gap"`` every vertex within the
+    tolerance of the top is on the table too (vertices_within_gap), at its own place."""
+    on_table = np.zeros(8, bool)
+    points, normal_forces, other = {}, {}, 0
+    for on_box, on_table_pt, normal, distance in contacts:
+        if distance > config.hands_contact_tolerance:
+            continue
+        d = np.linalg.norm(vertices - np.asarray(on_box, float), axis=1)
+        v = int(np.argmin(d))
+        if d[v] > _VERTEX_MATCH_M:
+            other += 1
+            continue
+        on_table[v] = True
+        points.setdefault(v, []).append(np.asarray(on_table_pt, float))
+        normal_forces[v] = normal_forces.get(v, 0.0) + float(normal)
+    if config.sim_contact_measure == "gap":
+        near = vertices_within_gap(vertices, config) & ~on_table
+        for v in np.flatnonzero(near):
+            points[int(v)] = [np.array([vertices[v, 0], vertices[v, 1], config.table_height])]
+        on_table |= near
+    return on_table, {v: np.mean(ps, axis=0) for v, ps in points.items()}, normal_forces, other
 
 
 def push_entry(force_world, duration_s, point_body, point_world, dt: float) -> list:
@@ -269,36 +298,19 @@ class BulletWorld:
         pos, quat, lin, ang = self.box_state()
         R = quat_to_matrix(quat)
         vertices = pos + box_vertices_body(self.config.box_size) @ R.T
-        on_table = np.zeros(8, bool)
-        positions, normal_forces, other = {}, {}, 0
-        for pt in p.getContactPoints(bodyA=self.box_id, bodyB=self.table_id,
-                                     physicsClientId=self.client):
-            if pt[8] > self.config.hands_contact_tolerance:
-                continue
-            on_box = np.asarray(pt[5] if pt[1] == self.box_id else pt[6])
-            on_table_pt = np.asarray(pt[6] if pt[1] == self.box_id else pt[5])
-            dist = np.linalg.norm(vertices - on_box, axis=1)
-            v = int(np.argmin(dist))
-            if dist[v] > _VERTEX_MATCH_M:
-                other += 1
-                continue
-            on_table[v] = True
-            positions.setdefault(v, []).append(on_table_pt)
-            normal_forces[v] = normal_forces.get(v, 0.0) + pt[9]
-        if self.config.sim_contact_measure == "gap":
-            near = vertices_within_gap(vertices, self.config) & ~on_table
-            for v in np.flatnonzero(near):
-                positions[int(v)] = [np.array([vertices[v, 0], vertices[v, 1],
-                                               self.config.table_height])]
-            on_table |= near
+        contacts = [(pt[5] if pt[1] == self.box_id else pt[6],
+                     pt[6] if pt[1] == self.box_id else pt[5], pt[9], pt[8])
+                    for pt in p.getContactPoints(bodyA=self.box_id, bodyB=self.table_id,
+                                                 physicsClientId=self.client)]
+        on_table, positions, normal_forces, other = table_vertices(vertices, contacts,
+                                                                   self.config)
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
         return {"t": t, "box_position": pos, "box_quaternion": quat,
                 "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,
                 "box_angular_velocity": ang, "box_vertices": vertices,
                 "vertex_on_table": on_table,
                 "table_contact_vertices": [int(v) for v in np.flatnonzero(on_table)],
-                "table_contact_positions": {v: np.mean(ps, axis=0)
-                                            for v, ps in positions.items()},
+                "table_contact_positions": positions,
                 "table_contact_normal_force": normal_forces,
                 "table_contact_other_points": other, "tilt_deg": tilt}
 
