@@ -47,11 +47,10 @@ from .mujoco_world import (
 )
 from .plant import ClosingPlant
 from .rotation import (
-    euler_from_matrix,
     orientation_error,
     quat_to_matrix,
 )
-from .world import _TIME_EPS_S, _pixels, box_vertices_body, push_entry, table_vertices
+from .world import _TIME_EPS_S, _pixels, box_truth, push_entry
 
 __all__ = ["MujocoCamera", "MujocoHandsPlant", "coulomb_slide", "mjcf"]
 
@@ -254,28 +253,15 @@ class MujocoHandsPlant(ClosingPlant):
         return out
 
     def measure(self) -> dict:
-        """Ground truth for the success criteria (never given to the controller)."""
+        """Ground truth for the success criteria (never given to the controller). The vertices
+        on the table: MuJoCo's box-table contacts within the tolerance (it reports contacts
+        once the shapes overlap, as Bullet's manifold does in practice), or with
+        sim.contact_measure = "gap" every vertex within the tolerance of the top (docs/plant.md,
+        "Which vertices are on the table")."""
         self._require_built()
-        pos, quat, lin, ang = self.box_state()
-        R = quat_to_matrix(quat)
-        vertices = pos + box_vertices_body(self.config.box_size) @ R.T
-        # The vertices on the table: MuJoCo's box-table contacts within the tolerance (it
-        # reports contacts once the shapes overlap, as Bullet's manifold does in practice), or
-        # with sim.contact_measure = "gap" every vertex within the tolerance of the top
-        # (docs/plant.md, "Which vertices are on the table").
         contacts = [(point, point, force[2], dist) for force, point, dist
                     in self._contact_forces(self.table_geom, self.box_geom)]
-        on_table, positions, normal_forces, other = table_vertices(vertices, contacts,
-                                                                   self.config)
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
-        out = {"t": self._t, "box_position": pos, "box_quaternion": quat,
-               "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,
-               "box_angular_velocity": ang, "box_vertices": vertices,
-               "vertex_on_table": on_table,
-               "table_contact_vertices": [int(v) for v in np.flatnonzero(on_table)],
-               "table_contact_positions": positions,
-               "table_contact_normal_force": normal_forces,
-               "table_contact_other_points": other, "tilt_deg": tilt}
+        out = box_truth(self._t, self.box_state(), contacts, self.config)
         for i in HANDS:
             out[f"hand{i}_in_contact"] = bool(self.in_contact(i))
         bottle = next((d for d in self.disturbances if d.kind == "bottle"), None)

@@ -16,7 +16,7 @@ from .camera import Camera, camera_views
 from .config import PlantConfig
 from .rotation import euler_from_matrix, quat_from_euler, quat_to_matrix
 
-__all__ = ["BulletWorld", "box_inertia_diagonal", "box_vertices_body", "push_entry",
+__all__ = ["BulletWorld", "box_inertia_diagonal", "box_truth", "box_vertices_body", "push_entry",
            "table_vertices", "vertices_within_gap"]
 
 _VERTEX_MATCH_M = 5e-3  # a box–table contact point this close to a vertex belongs to it
@@ -44,6 +44,25 @@ def vertices_within_gap(vertices, config: PlantConfig) -> np.ndarray:
     over = np.all(np.abs(v[:, :2] - np.asarray(config.table_center, float))
                   <= np.asarray(config.table_size, float) / 2, axis=1)
     return over & (v[:, 2] - config.table_height <= config.hands_contact_tolerance)
+
+
+def box_truth(t: float, state, contacts, config: PlantConfig) -> dict:
+    """The box's part of every plant's measure(): its pose and velocities (``state`` as
+    box_state() gives it), its vertices, which bottom ones are on the table (table_vertices of
+    the engine's box-table ``contacts``), and its tilt."""
+    pos, quat, lin, ang = state
+    R = quat_to_matrix(quat)
+    vertices = pos + box_vertices_body(config.box_size) @ R.T
+    on_table, positions, normal_forces, other = table_vertices(vertices, contacts, config)
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
+    return {"t": t, "box_position": pos, "box_quaternion": quat,
+            "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,
+            "box_angular_velocity": ang, "box_vertices": vertices,
+            "vertex_on_table": on_table,
+            "table_contact_vertices": [int(v) for v in np.flatnonzero(on_table)],
+            "table_contact_positions": positions,
+            "table_contact_normal_force": normal_forces,
+            "table_contact_other_points": other, "tilt_deg": tilt}
 
 
 def table_vertices(vertices, contacts, config: PlantConfig) -> tuple:
@@ -295,24 +314,11 @@ class BulletWorld:
     def measure_box(self, t: float) -> dict:
         """The box's ground truth: pose, velocities, vertices, which bottom vertices touch the
         table (and where, and how hard), and its tilt."""
-        pos, quat, lin, ang = self.box_state()
-        R = quat_to_matrix(quat)
-        vertices = pos + box_vertices_body(self.config.box_size) @ R.T
         contacts = [(pt[5] if pt[1] == self.box_id else pt[6],
                      pt[6] if pt[1] == self.box_id else pt[5], pt[9], pt[8])
                     for pt in p.getContactPoints(bodyA=self.box_id, bodyB=self.table_id,
                                                  physicsClientId=self.client)]
-        on_table, positions, normal_forces, other = table_vertices(vertices, contacts,
-                                                                   self.config)
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
-        return {"t": t, "box_position": pos, "box_quaternion": quat,
-                "box_euler": euler_from_matrix(R), "box_linear_velocity": lin,
-                "box_angular_velocity": ang, "box_vertices": vertices,
-                "vertex_on_table": on_table,
-                "table_contact_vertices": [int(v) for v in np.flatnonzero(on_table)],
-                "table_contact_positions": positions,
-                "table_contact_normal_force": normal_forces,
-                "table_contact_other_points": other, "tilt_deg": tilt}
+        return box_truth(t, self.box_state(), contacts, self.config)
 
     # ------------------------------------------------------------------ cameras
     def camera_views(self) -> dict:
