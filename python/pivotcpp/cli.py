@@ -126,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     tick.add_argument("--no-progress", action="store_true", help="no progress bar")
     vision = kinds.add_parser(
         "vision", help="AprilTag box pose from rendered frames of a walk",
-        description="Walks the box in the hands plant (exp1 QS), renders the three cameras, "
+        description="Walks the box in a hands plant (exp1 QS; --plant), renders the three cameras, "
                     "estimates the box's pose with pivotcpp.vision and reports the Euler-angle "
                     "error against the plant's truth and the detection time per frame.")
     vision.add_argument("--frames", type=_positive_int, default=60,
@@ -135,6 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="write the results as JSON here")
     vision.add_argument("--out", type=Path, metavar="DIR",
                         help="write bench_vision.json and bench_vision.md into this directory")
+    vision.add_argument("--plant", choices=("hands", "mujoco"), default="hands",
+                        help="the plant whose renderer draws the frames (default hands: "
+                             "PyBullet's TinyRenderer; mujoco: MuJoCo's, on EGL)")
     vision.add_argument("--no-progress", action="store_true", help="no progress bar")
     plant = kinds.add_parser(
         "plant", help="the cost of a physics step and a camera frame in each engine",
@@ -387,7 +390,7 @@ def _bench(args) -> int:
         from .bench import vision
 
         return vision.main(args.json, args.out, frames=args.frames,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, plant=args.plant)
     if args.kind == "tick":
         from .bench import tick
 

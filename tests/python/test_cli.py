@@ -84,6 +84,7 @@ def test_bench_plant_times_both_engines(tmp_path):
         (["bench", "vision", "--frames", "0"], "--frames"),
         (["bench", "plant", "--plants", "hands,ode"], "--plants"),
         (["bench", "plant", "--periods", "0"], "--periods"),
+        (["bench", "vision", "--plant", "sda5f"], "--plant"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args, fragment):

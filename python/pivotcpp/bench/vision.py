@@ -1,7 +1,8 @@
 """``pivotcpp bench vision``: the box pose from the plant's cameras against its ground truth.
 
-Walks the box in the hands plant under the C++ controller (lockstep, the qs policy, two steps),
-renders the three fixed cameras every few ticks (TinyRenderer, 640×480), estimates the box's pose
+Walks the box in a hands plant under the C++ controller (lockstep, the qs policy, two steps),
+renders the three fixed cameras every few ticks at 640×480 (``--plant hands``: PyBullet's
+TinyRenderer; ``--plant mujoco``: MuJoCo's renderer), estimates the box's pose
 from each frame set (``pivotcpp.vision.BoxPoseEstimator``: tag36h11 detection, per-tag IPPE,
 fusion, joint refinement) and compares it with ``plant.measure()``. Reports the Euler error (the
 largest of |Δroll|, |Δpitch|, |Δyaw| of a frame set, degrees), the rotation angle and position
@@ -47,14 +48,16 @@ def quaternion_angle_deg(a, b) -> float:
     return math.degrees(2.0 * math.acos(min(1.0, dot)))
 
 
-def walk_frames(frames: int = 60, every: int = 8, steps: int = 2, settings=None, progress=None):
-    """Yields (time, images, truth) for up to ``frames`` frame sets of a walk, one every ``every``
-    control ticks; truth is ``plant.measure()``. Ends early when the walk is done."""
+def walk_frames(frames: int = 60, every: int = 8, steps: int = 2, settings=None, progress=None,
+                plant_name: str = "hands"):
+    """Yields (time, images, truth) for up to ``frames`` frame sets of a walk in plant
+    ``plant_name`` (its renderer draws them), one every ``every`` control ticks; truth is
+    ``plant.measure()``. Ends early when the walk is done."""
     from ..settings import controller_settings
-    from ..sim import HandsPlant  # the frames are rendered by a plant: PyBullet
+    from ..sim.plant import make_plant  # the frames are rendered by a plant's engine
 
     cfg = load_config(None, BENCH_CONFIG)
-    with HandsPlant(cfg) as plant:
+    with make_plant(plant_name, cfg) as plant:
         s = plant.reset()
         ctrl = runtime.Controller(controller_settings(cfg, "qs"))
         ctrl.start(s, graph.WalkTarget(int(steps), 0.0))
@@ -82,12 +85,14 @@ def _stats(values) -> dict:
             "max": float(v.max())}
 
 
-def run(frames: int = 60, every: int = 8, decimate: float | None = None, progress=None) -> dict:
-    """Renders and estimates ``frames`` frame sets; returns the JSON document."""
-    from ..sim import HandsPlant
+def run(frames: int = 60, every: int = 8, decimate: float | None = None, progress=None,
+        plant_name: str = "hands") -> dict:
+    """Renders and estimates ``frames`` frame sets in plant ``plant_name`` (hands: PyBullet's
+    TinyRenderer; mujoco: MuJoCo's renderer); returns the JSON document."""
+    from ..sim.plant import make_plant
 
     cfg = load_config(None, BENCH_CONFIG)
-    with HandsPlant(cfg) as plant:
+    with make_plant(plant_name, cfg) as plant:
         plant.reset()
         cameras = vision.plant_cameras(plant, WIDTH, HEIGHT)
     tags = face_tags(cfg["box.size"])
@@ -99,7 +104,8 @@ def run(frames: int = 60, every: int = 8, decimate: float | None = None, progres
     invalid = 0
     render_s = 0.0
     t_render = time.perf_counter()
-    for t, images, truth in walk_frames(frames, every, progress=progress):
+    for t, images, truth in walk_frames(frames, every, progress=progress,
+                                        plant_name=plant_name):
         render_s += time.perf_counter() - t_render
         truth_euler.append(np.degrees(truth["box_euler"]))
         e = estimator.estimate(images, t)
@@ -117,7 +123,8 @@ def run(frames: int = 60, every: int = 8, decimate: float | None = None, progres
     return {
         "benchmark": "bench vision", "machine": platform.node(),
         "python": platform.python_version(),
-        "settings": {"frames": n, "every_ticks": every, "image": [WIDTH, HEIGHT],
+        "settings": {"plant": plant_name, "frames": n, "every_ticks": every,
+                     "image": [WIDTH, HEIGHT],
                      "cameras": list(cameras), "decimate": settings.detector.decimate,
                      "nthreads": settings.detector.nthreads, "policy": "qs", "steps": 2},
         "error_deg": _stats(euler_err),
@@ -147,7 +154,8 @@ def markdown_table(doc: dict) -> str:
                      f"| {fmt.format(s['max'])} |")
     st = doc["settings"]
     lines.append("")
-    lines.append(f"{st['frames']} frame sets of a {st['steps']}-step {st['policy']} walk, one "
+    lines.append(f"{st['frames']} frame sets of a {st['steps']}-step {st['policy']} walk in the "
+                 f"{st['plant']} plant, one "
                  f"every {st['every_ticks']} ticks; decimate {st['decimate']:g}, "
                  f"{doc['invalid_frames']} invalid; {doc['tags_used_mean']:.1f} tags per set; "
                  f"rendering {doc['render_ms_per_image']:.0f} ms per image.")
@@ -155,11 +163,12 @@ def markdown_table(doc: dict) -> str:
 
 
 def main(json_path: Path | None = None, out_dir: Path | None = None, frames: int = 60,
-         progress: bool = True) -> int:
+         progress: bool = True, plant: str = "hands") -> int:
     from tqdm import tqdm
 
     with tqdm(total=frames, desc="bench vision", unit="frame set", file=sys.stderr,
               disable=not progress) as bar:
-        doc = run(frames=frames, progress=lambda done, total: bar.update(done - bar.n))
+        doc = run(frames=frames, progress=lambda done, total: bar.update(done - bar.n),
+                  plant_name=plant)
     write_outputs("vision", doc, markdown_table(doc), json_path, out_dir)
     return 0
