@@ -65,6 +65,7 @@ def test_bench_plant_times_both_engines(tmp_path):
         assert row["control_period"]["samples"] == 5 and row["control_period"]["p50_ms"] > 0
         assert row["render"]["full"]["size"] == [640, 480]
         assert row["render"]["full"]["p50_ms"] > 0
+        assert row["engine_step"]["samples"] == 5 and row["engine_step"]["p50_ms"] > 0
     assert "| mujoco |" in proc.stdout
 
 

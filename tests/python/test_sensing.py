@@ -12,6 +12,8 @@ import pytest
 from pivotcpp.config import load_config
 from pivotcpp.experiments import driver
 
+ENGINES = ["hands", "mujoco"]  # the same controller and settings in each physics engine
+
 
 @pytest.fixture
 def controller_inputs(monkeypatch):
@@ -32,9 +34,10 @@ def controller_inputs(monkeypatch):
     return seen
 
 
-def test_a_walk_from_the_cameras_alone(controller_inputs):
+@pytest.mark.parametrize("plant", ENGINES)
+def test_a_walk_from_the_cameras_alone(controller_inputs, plant):
     cfg = load_config(None, ["sensing.enabled=true", "camera.rate_hz=10"], overlays=("exp1",))
-    run = driver.run_walk(cfg, "hands", "ds", "ds")
+    run = driver.run_walk(cfg, plant, "ds", "ds")
     assert run.success, run.failure
     assert [s.mode for s in run.steps] == ["DS", "DS"]
     assert run.max_support_slip_m < 0.002
@@ -48,10 +51,11 @@ def test_a_walk_from_the_cameras_alone(controller_inputs):
     assert run.sensing["frames"] >= 24 and run.sensing["invalid_frames"] == 0
 
 
-def test_a_bottle_is_felt_the_graph_switches_and_the_load_is_learnt():
+@pytest.mark.parametrize("plant", ENGINES)
+def test_a_bottle_is_felt_the_graph_switches_and_the_load_is_learnt(plant):
     cfg = load_config(None, ["walk.steps=2", "camera.rate_hz=10", "disturbance.bottle.mass=2.0"],
                       overlays=("exp2",))
-    run = driver.run_walk(cfg, "hands", "graph", "graph")
+    run = driver.run_walk(cfg, plant, "graph", "graph")
     assert run.success, run.failure
     (bottle,) = run.disturbances
     assert bottle.kind == "bottle" and bottle.mass_kg == 2.0
@@ -85,21 +89,30 @@ def test_a_bottle_felt_mid_landing_is_landed_in_qs(reaim):
         assert [s.mode for s in run.steps] == ["DS", "DS"]
 
 
-def test_without_learning_the_heavy_bottle_drags_the_box():
-    """The same walk with sensing.load_adapt_s = 0: the hands sag under the unknown load and a
-    corner of the box drags on the table (what the learnt load prevents)."""
+@pytest.mark.parametrize("plant, carried", [("hands", False), ("mujoco", True)])
+def test_without_learning_the_heavy_bottle_drags_the_box_in_pybullet(plant, carried):
+    """The same walk with sensing.load_adapt_s = 0. In PyBullet the hands sag under the unknown
+    load and a landing foot of the box slides on the table (what the learnt load prevents). In
+    MuJoCo the same walk succeeds: its grip gives less under a load, and its landings touch down
+    later (docs/results.md, "The second engine"). Either outcome flipping is a change to look
+    at."""
     cfg = load_config(None, ["walk.steps=2", "camera.rate_hz=10", "disturbance.bottle.mass=2.0",
                              "sensing.load_adapt_s=0"], overlays=("exp2",))
-    run = driver.run_walk(cfg, "hands", "graph", "graph")
-    assert not run.success and ("dragged" in run.failure or "slid" in run.failure), run.failure
+    run = driver.run_walk(cfg, plant, "graph", "graph")
+    if carried:
+        assert run.success, run.failure
+    else:
+        assert not run.success and ("dragged" in run.failure or "slid" in run.failure), \
+            run.failure
 
 
-def test_a_push_is_seen_by_the_cameras():
+@pytest.mark.parametrize("plant", ENGINES)
+def test_a_push_is_seen_by_the_cameras(plant):
     """exp3's push with the hands' force difference turned off: the cameras alone see it (the
     paper's Experiment 3), the graph stops, re-plans and walks on to the target."""
     cfg = load_config(None, ["walk.steps=2", "sensing.force_difference_thr_n=1000"],
                       overlays=("exp3",))
-    run = driver.run_walk(cfg, "hands", "exp3", "graph")
+    run = driver.run_walk(cfg, plant, "exp3", "graph")
     assert run.success, run.failure
     (push,) = run.disturbances
     assert push.kind == "push" and push.detected_t is not None
@@ -110,12 +123,13 @@ def test_a_push_is_seen_by_the_cameras():
     assert run.final_position_error_m < 0.02
 
 
-def test_exp3s_push_is_felt_by_the_hands_before_the_cameras_see_it():
+@pytest.mark.parametrize("plant", ENGINES)
+def test_exp3s_push_is_felt_by_the_hands_before_the_cameras_see_it(plant):
     """The same push with every detector: the pitch in the grip loads the hands unevenly, and the
     force difference crosses its threshold 20 ms after the push begins, a camera frame earlier
     than the vision detection above."""
     cfg = load_config(None, ["walk.steps=2"], overlays=("exp3",))
-    run = driver.run_walk(cfg, "hands", "exp3", "graph")
+    run = driver.run_walk(cfg, plant, "exp3", "graph")
     assert run.success, run.failure
     (push,) = run.disturbances
     assert push.detected_t is not None and push.detected_t - push.t < 0.05

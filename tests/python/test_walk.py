@@ -1,6 +1,6 @@
-"""Closed-loop walks in the PyBullet hands plant (DIRECT mode) under the C++ controller: the
-outcome is what the plant measures (pivotcpp.experiments.driver), not what the controller
-believes."""
+"""Closed-loop walks under the C++ controller, in both engines' hands plants (PyBullet's
+`hands`, MuJoCo's `mujoco`): the outcome is what the plant measures
+(pivotcpp.experiments.driver), not what the controller believes."""
 
 import json
 import subprocess
@@ -15,16 +15,18 @@ from pivotcpp.experiments.plots import plot_graph_path, walked_nodes
 from pivotcpp.experiments.results import validate_result
 
 STEP = 0.085  # the paper's step length (m)
+ENGINES = ["hands", "mujoco"]  # the same controller and settings in each physics engine
 
 
-def _walk(policy, *overrides):
+def _walk(policy, *overrides, plant="hands"):
     config = load_config(overrides=list(overrides))
-    return run_walk(config, "hands", policy, policy)
+    return run_walk(config, plant, policy, policy)
 
 
+@pytest.mark.parametrize("plant", ENGINES)
 @pytest.mark.parametrize("policy, mode", [("ds", "DS"), ("qs", "QS")])
-def test_one_step_walks_and_the_plant_says_so(policy, mode):
-    run = _walk(policy, "walk.steps=1")
+def test_one_step_walks_and_the_plant_says_so(policy, mode, plant):
+    run = _walk(policy, "walk.steps=1", plant=plant)
     assert run.success, run.failure
     assert [s.mode for s in run.steps] == [mode]
     assert run.steps[0].pivot == "right"
@@ -37,9 +39,10 @@ def test_one_step_walks_and_the_plant_says_so(policy, mode):
     assert run.box_position[-1, 0] - run.box_position[0, 0] > 0.01
 
 
-def test_two_steps_meet_the_paper_times():
-    ds = _walk("ds")
-    qs = _walk("qs")
+@pytest.mark.parametrize("plant", ENGINES)
+def test_two_steps_meet_the_paper_times(plant):
+    ds = _walk("ds", plant=plant)
+    qs = _walk("qs", plant=plant)
     assert ds.success, ds.failure
     assert qs.success, qs.failure
     assert ds.duration_s <= 2.2  # the paper's Table 1
@@ -50,25 +53,28 @@ def test_two_steps_meet_the_paper_times():
             assert abs(step.advance_m - STEP) <= 0.005, step
 
 
-def test_a_walk_is_deterministic():
-    a = _walk("ds", "walk.steps=1")
-    b = _walk("ds", "walk.steps=1")
+@pytest.mark.parametrize("plant", ENGINES)
+def test_a_walk_is_deterministic(plant):
+    a = _walk("ds", "walk.steps=1", plant=plant)
+    b = _walk("ds", "walk.steps=1", plant=plant)
     np.testing.assert_array_equal(a.box_position, b.box_position)
     np.testing.assert_array_equal(a.hand_force, b.hand_force)
 
 
-def test_another_box_and_other_frictions_walk_too():
+@pytest.mark.parametrize("plant", ENGINES)
+def test_another_box_and_other_frictions_walk_too(plant):
     run = _walk("ds", "box.size=[0.5,0.35,0.25]", "box.mass=2.0", "friction.table=0.4",
-                "friction.hand=0.7")
+                "friction.hand=0.7", plant=plant)
     assert run.success, run.failure
     for step in run.steps:
         assert abs(step.advance_m - STEP) <= 0.005, step
 
 
-def test_the_graph_switches_modes_when_the_weights_change(tmp_path):
+@pytest.mark.parametrize("plant", ENGINES)
+def test_the_graph_switches_modes_when_the_weights_change(tmp_path, plant):
     """The paper's simulation: weights that favour QS for the first step and speed after."""
     config = load_config(overlays=("sim",))
-    run = run_walk(config, "hands", "sim", "graph")
+    run = run_walk(config, plant, "sim", "graph")
     assert run.success, run.failure
     assert [s.mode for s in run.steps] == ["QS", "DS", "DS", "DS"]
     assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [

@@ -3,10 +3,11 @@
 For each plant of ``--plants`` (default: the two engines' hands plants, ``hands`` and
 ``mujoco``): the wall time of one control period (``plant.step``: sim.control_period_s of
 physics steps with the ball drive, the hands holding the box and squeezing), reported per
-physics step too, and of one camera frame (``plant.render`` of each camera, at the run's
-configured size and at 640 × 480, after one untimed frame that builds the renderer). p50 / p99
-/ max over the samples. A benchmark, not a test: the times depend on the machine and on what
-else runs on it.
+physics step too; of the engine's bare step (``plant.physics_step``: the engine alone, the
+ball drive's Python left out); and of one camera frame (``plant.render`` of each camera, at
+the run's configured size and at 640 × 480, after one untimed frame that builds the renderer).
+p50 / p99 / max over the samples. A benchmark, not a test: the times depend on the machine and
+on what else runs on it.
 """
 
 from __future__ import annotations
@@ -43,6 +44,11 @@ def measure(plant_name: str, periods: int = 200, frames: int = 10) -> dict:
             t0 = time.perf_counter()
             plant.step(command)
             step.append(time.perf_counter() - t0)
+        engine = []
+        for _ in range(periods):
+            t0 = time.perf_counter()
+            plant.physics_step()
+            engine.append(time.perf_counter() - t0)
         sizes = {"configured": (plant.config.camera_width, plant.config.camera_height),
                  "full": FULL}
         render = {}
@@ -60,7 +66,7 @@ def measure(plant_name: str, periods: int = 200, frames: int = 10) -> dict:
     period = _stats(step)
     return {"plant": plant_name, "control_period": period,
             "physics_step_p50_ms": period["p50_ms"] / substeps, "substeps": substeps,
-            "render": render}
+            "engine_step": _stats(engine), "render": render}
 
 
 def run(plants=DEFAULT_PLANTS, periods: int = 200, frames: int = 10, progress=None) -> dict:
@@ -77,15 +83,17 @@ def run(plants=DEFAULT_PLANTS, periods: int = 200, frames: int = 10, progress=No
 
 
 def markdown_table(doc: dict) -> str:
-    lines = ["| plant | control period p50 / p99 / max (ms) | physics step p50 (ms) | camera "
-             "frame, configured size: p50 / p99 (ms) | camera frame, 640 × 480: p50 / p99 (ms) |",
-             "|---|---|---|---|---|"]
+    lines = ["| plant | control period p50 / p99 / max (ms) | physics step with the drive, p50 "
+             "(ms) | the engine's bare step p50 / p99 (ms) | camera frame, configured size: "
+             "p50 / p99 (ms) | camera frame, 640 × 480: p50 / p99 (ms) |",
+             "|---|---|---|---|---|---|"]
     for row in doc["plants"]:
         c, r = row["control_period"], row["render"]
         conf, full = r["configured"], r["full"]
         lines.append(
             f"| {row['plant']} | {c['p50_ms']:.2f} / {c['p99_ms']:.2f} / {c['max_ms']:.2f} | "
-            f"{row['physics_step_p50_ms']:.3f} | {conf['size'][0]} × {conf['size'][1]}: "
+            f"{row['physics_step_p50_ms']:.3f} | {row['engine_step']['p50_ms']:.4f} / "
+            f"{row['engine_step']['p99_ms']:.4f} | {conf['size'][0]} × {conf['size'][1]}: "
             f"{conf['p50_ms']:.1f} / {conf['p99_ms']:.1f} | {full['p50_ms']:.1f} / "
             f"{full['p99_ms']:.1f} |")
     return "\n".join(lines) + "\n"

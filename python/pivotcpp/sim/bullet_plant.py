@@ -122,6 +122,12 @@ class BulletPlant(ClosingPlant):
         self._t += n_sub * dt
         return self._sensors()
 
+    def physics_step(self) -> None:
+        """One bare physics step of the engine (no drive, no disturbance, the plant's time
+        unchanged): what `pivotcpp bench plant` times as the engine's own cost."""
+        self._require_built()
+        self.world.step()
+
     def _start_due_disturbances(self, t: float) -> None:
         for d in self.disturbances:
             record = d.start_if_due(self, t)

@@ -167,6 +167,12 @@ class MujocoHandsPlant(ClosingPlant):
         self._t += n_sub * dt
         return self._sensors()
 
+    def physics_step(self) -> None:
+        """One bare physics step of the engine (no drive, no disturbance, the plant's time
+        unchanged): what `pivotcpp bench plant` times as the engine's own cost."""
+        self._require_built()
+        mujoco.mj_step(self.model, self.data)
+
     def _physics_step(self) -> None:
         m, d = self.model, self.data
         d.xfrc_applied[self.box_body] = 0.0
