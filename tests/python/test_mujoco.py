@@ -111,7 +111,7 @@ def test_a_push_moves_the_box_and_is_recorded():
     assert abs(moved[1]) < 0.2 * moved[0]
 
 
-def test_the_cameras_give_the_resting_box_within_a_tenth_of_a_millimetre():
+def test_the_cameras_give_the_resting_box_within_two_tenths_of_a_millimetre():
     """MuJoCo's renderer with MujocoCamera.intrinsics: the principal point at ((W − 1)/2,
     (H − 1)/2) (a half-pixel error puts the box ~1.7 mm off, docs/traps.md)."""
     with make_plant("mujoco", load_config(None, [], overlays=("exp1",))) as plant:
