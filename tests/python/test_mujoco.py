@@ -205,9 +205,10 @@ def test_the_engine_probe_prints_the_docs_coulomb_rows():
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
-    env = dict(os.environ, PYTHONPATH=str(root / "python"))
+    # the package as this test imports it (installed by make setup, or PYTHONPATH=python)
     out = subprocess.run([sys.executable, str(root / "tools" / "engine_probe.py"), "coulomb"],
-                         capture_output=True, text=True, timeout=120, env=env, cwd=root)
+                         capture_output=True, text=True, timeout=120, env=dict(os.environ),
+                         cwd=root)
     assert out.returncode == 0, out.stderr
     rows = re.findall(r"([\d.]+) x mu m g: slid\s+([-\d.]+) mm, Coulomb\s+([\d.]+) mm", out.stdout)
     assert [r[0] for r in rows] == ["0.5", "0.9", "1.1", "1.25"]
