@@ -116,13 +116,12 @@ def test_the_cameras_give_the_resting_box_within_two_tenths_of_a_millimetre():
     (H − 1)/2) (a half-pixel error puts the box ~1.7 mm off, docs/traps.md)."""
     with make_plant("mujoco", load_config(None, [], overlays=("exp1",))) as plant:
         plant.reset()
-        views = plant.camera_views()
-        names = list(views)
+        cameras = vision.plant_cameras(plant, plant.config.camera_width,
+                                       plant.config.camera_height)
+        names = list(cameras)
         estimator = vision.BoxPoseEstimator(
             vision.layout_from_face_tags(face_tags(plant.config.box_size)),
-            [vision.camera_model(views[n], plant.config.camera_width,
-                                 plant.config.camera_height) for n in names],
-            vision.estimator_settings())
+            list(cameras.values()), vision.estimator_settings())
         images = plant.render_cameras()
         estimate = estimator.estimate([images[n] for n in names], 0.0)
         truth = plant.measure()

@@ -30,7 +30,7 @@ from .bullet_plant import HANDS, INWARD_NORMAL_BODY, START_GAP_M, BulletPlant
 from .rotation import orientation_error, quat_multiply, quat_to_matrix, rotvec_to_quat
 from .world import box_inertia_diagonal, box_vertices_body
 
-__all__ = ["HANDS", "BallHands", "CommandTypeError", "HandsPlant", "ball_wrench",
+__all__ = ["HANDS", "BallHands", "CommandTypeError", "HandsPlant", "ball_wrench", "commanded_rates",
            "box_inertia_diagonal", "box_vertices_body", "command_array"]
 
 _COMMAND_SHAPES = (("position", 3), ("velocity", 3), ("quaternion", 4), ("force", 3),
@@ -87,6 +87,17 @@ def parse_hand_commands(command: Mapping) -> dict:
             hand[name] = arr
         parsed[i] = hand
     return parsed
+
+
+def commanded_rates(parsed: dict, q_prev: dict, period: float) -> dict:
+    """{hand: the angular velocity its successive quaternion commands ask for} (world, rad/s),
+    from the previous period's commands in ``q_prev``, which it updates (none yet: 0)."""
+    rates = {}
+    for i in HANDS:
+        q = parsed[i]["quaternion"]
+        rates[i] = orientation_error(q, q_prev.get(i, q)) / period
+        q_prev[i] = q
+    return rates
 
 
 def ball_wrench(cfg, hand: dict, tau: float, omega_ref, pos, orn, lin, ang) -> tuple:
@@ -162,12 +173,8 @@ class BallHands:
         self._drive(parsed, 0.0, {})
 
     def begin_period(self, parsed: dict) -> None:
-        period = self.plant.config.sim_control_period_s
-        self._omega_ref = {}
-        for i in HANDS:
-            q_prev = self._q_cmd_prev.get(i, parsed[i]["quaternion"])
-            self._omega_ref[i] = orientation_error(parsed[i]["quaternion"], q_prev) / period
-            self._q_cmd_prev[i] = parsed[i]["quaternion"]
+        self._omega_ref = commanded_rates(parsed, self._q_cmd_prev,
+                                          self.plant.config.sim_control_period_s)
         self._force_sum = {i: np.zeros(3) for i in HANDS}
 
     def before_physics_step(self, parsed: dict, tau: float) -> None:

@@ -33,7 +33,7 @@ from . import disturbances as disturbance_kinds
 from .bullet_plant import HANDS, hand_contact_body
 from .camera import Camera
 from .config import PlantConfig, PlantConfigError, resolve_config
-from .hands import ball_wrench, parse_hand_commands
+from .hands import ball_wrench, commanded_rates, parse_hand_commands
 from .mujoco_world import (
     GEOM,
     MujocoCamera,
@@ -47,7 +47,6 @@ from .mujoco_world import (
 )
 from .plant import ClosingPlant
 from .rotation import (
-    orientation_error,
     quat_to_matrix,
 )
 from .world import _TIME_EPS_S, _pixels, box_truth, push_entry
@@ -81,8 +80,6 @@ class MujocoHandsPlant(ClosingPlant):
         self._next_frame = 0
         self.last_frame_t = None
         self._q_cmd_prev: dict = {}
-        self._omega_ref: dict = {}
-        self._force_sum = {i: np.zeros(3) for i in HANDS}
         self._forces = {i: np.zeros(3) for i in HANDS}
         self._contacts = {i: False for i in HANDS}
 
@@ -93,7 +90,6 @@ class MujocoHandsPlant(ClosingPlant):
         self._renderers = {}
         self.model = self.data = self.spec = None
         self._open = False
-
 
     def _compiled(self, model, data) -> None:
         """A (re)compiled model: the ids every call uses, renderers dropped (they hold the
@@ -144,12 +140,7 @@ class MujocoHandsPlant(ClosingPlant):
         are the mean over the period's physics steps of the force each ball applies ON the box."""
         self._require_built()
         parsed = parse_hand_commands(command)
-        period = self.config.sim_control_period_s
-        self._omega_ref = {}
-        for i in HANDS:
-            q_prev = self._q_cmd_prev.get(i, parsed[i]["quaternion"])
-            self._omega_ref[i] = orientation_error(parsed[i]["quaternion"], q_prev) / period
-            self._q_cmd_prev[i] = parsed[i]["quaternion"]
+        omega_ref = commanded_rates(parsed, self._q_cmd_prev, self.config.sim_control_period_s)
         force_sum = {i: np.zeros(3) for i in HANDS}
         dt, n_sub = self.config.sim_dt, self.config.substeps
         for k in range(n_sub):
@@ -157,7 +148,7 @@ class MujocoHandsPlant(ClosingPlant):
                 record = d.start_if_due(self, self._t + k * dt)
                 if record is not None:
                     self.disturbances_applied.append(record)
-            self._drive(parsed, k * dt, self._omega_ref)
+            self._drive(parsed, k * dt, omega_ref)
             self._physics_step()
             for i in HANDS:
                 force, touching = self._force_on_box(self.ball_geoms[i])
