@@ -6,8 +6,8 @@
     pivotcpp bench loop [--rates 500 1000] [--seconds S] [--json FILE] [--out DIR]
     pivotcpp bench plant [--plants hands,mujoco] [--periods N] [--frames N] [--out DIR]
     pivotcpp run sim|exp1|exp2|exp3|walk [--config FILE] [--set KEY=VALUE]...
-                 [--plant hands|sda5f|mujoco] [--out DIR] [--seed N] [--gui] [--video PATH]
-                 [--no-progress] [--realtime]
+                 [--plant hands|sda5f|mujoco|mujoco-sda5f] [--out DIR] [--seed N] [--gui]
+                 [--video PATH] [--no-progress] [--realtime]
     pivotcpp sweep --trials N [--seed S] [--out DIR] [--workers K | --ray ADDRESS]
                    [--config FILE] [--set KEY=VALUE]... [--plant hands] [--no-progress]
 

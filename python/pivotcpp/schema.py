@@ -277,6 +277,13 @@ SCHEMA: dict[str, Key] = {
                            "creep of a loaded contact)", ge=1.0),
     "mujoco.noslip_iterations": Key("int", "mujoco plant: iterations of MuJoCo's no-slip "
                                     "post-solver (0: off)", ge=0, le=1000),
+    "mujoco.joint_velocity_gain": Key("float", "mujoco-sda5f plant: the joints' velocity "
+                                      "actuators' gain (torque per velocity error; a holding "
+                                      "torque tau lags the command by tau / gain)", "N m s/rad",
+                                      gt=0.0),
+    "mujoco.armature_per_effort": Key("float", "mujoco-sda5f plant: each joint's reflected "
+                                      "motor inertia (armature; the URDF gives none) as this "
+                                      "times its effort limit", "kg m^2 / (N m)", ge=0.0),
     "exp2.sweep_max_kg": Key("float", "exp2's sweep: bottle masses from 0 up to this", "kg",
                              ge=0.0),
     "exp2.sweep_seeds": Key("int", "the sweep's masses outside Table 2 are walked with the "

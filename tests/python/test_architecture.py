@@ -231,5 +231,6 @@ def test_a_plant_from_the_registry_is_driven_by_the_same_driver(monkeypatch):
             assert np.shape(first[f"hand{i}_{key}"]) == ((4,) if key == "quaternion" else (3,))
     assert first["status"] == "ok"
     assert not run.success and "rest pose within walk.timeout_s" in run.failure
-    with pytest.raises(ValueError, match="--plant must be one of hands, sda5f, mujoco, fake"):
+    with pytest.raises(ValueError,
+                       match="--plant must be one of hands, sda5f, mujoco, mujoco-sda5f, fake"):
         registry.make_plant("robot", config)

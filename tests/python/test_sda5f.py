@@ -1,8 +1,10 @@
-"""The sda5f plant (pivotcpp.sim.sda5f) and the controller's arm layer, in closed loop.
+"""The robot plants (pivotcpp.sim.sda5f in PyBullet, pivotcpp.sim.mujoco_sda5f in MuJoCo) and
+the controller's arm layer, in closed loop.
 
 Wrist sensing against the contact ground truth, the errors a user meets first (placement,
 reach, missing commands and joint vectors), IK in the walk's workspace, and exp1 / sim walked by
-the robot meeting the walking issue's criteria, measured in the plant.
+the robot meeting the walking issue's criteria, measured in the plant. Every test a robot plant
+can answer runs on both engines.
 """
 
 from __future__ import annotations
@@ -15,20 +17,28 @@ from pivotcpp.config import load_config
 from pivotcpp.experiments.driver import run_walk
 from pivotcpp.settings import controller_settings
 from pivotcpp.sim.hands import HANDS
+from pivotcpp.sim.plant import make_plant
 from pivotcpp.sim.rotation import quat_to_matrix
 from pivotcpp.sim.sda5f import ARM_JOINTS, Sda5fPlant
 
 graph, runtime = _core.graph, _core.runtime
+ROBOTS = ("sda5f", "mujoco-sda5f")
+robots = pytest.mark.parametrize("robot", ROBOTS)
 
 
 def config(*overrides, scenario="exp1"):
     return load_config(None, list(overrides), overlays=(scenario, "sda5f"))
 
 
-@pytest.fixture(scope="module")
-def exp1_records():
-    cfg = config()
-    return {policy: run_walk(cfg, "sda5f", policy, policy) for policy in ("ds", "qs")}
+_EXP1: dict = {}
+
+
+def exp1_records(robot: str) -> dict:
+    """exp1's two walks on ``robot``, walked once per test session."""
+    if robot not in _EXP1:
+        _EXP1[robot] = {policy: run_walk(config(), robot, policy, policy)
+                        for policy in ("ds", "qs")}
+    return _EXP1[robot]
 
 
 def hold_command(plant, sensors, joint_velocity=None):
@@ -39,8 +49,9 @@ def hold_command(plant, sensors, joint_velocity=None):
     return command
 
 
-def test_reset_places_both_balls_on_their_faces():
-    with Sda5fPlant(config()) as plant:
+@robots
+def test_reset_places_both_balls_on_their_faces(robot):
+    with make_plant(robot, config()) as plant:
         s = plant.reset()
         R = quat_to_matrix(s["box_quaternion"])
         for i in HANDS:
@@ -52,10 +63,11 @@ def test_reset_places_both_balls_on_their_faces():
         assert plant.arm_of_hand == {1: "arm_left", 2: "arm_right"}  # facing -x: left is -y
 
 
-def test_wrist_sensor_gives_the_contact_force_on_the_box():
+@robots
+def test_wrist_sensor_gives_the_contact_force_on_the_box(robot):
     """The gravity-compensated wrist reading equals the contact points' force (ground truth)
     while the arms press in and move (period mean vs. physics-step truth: at steady state)."""
-    with Sda5fPlant(config()) as plant:
+    with make_plant(robot, config()) as plant:
         s = plant.reset()
         arm = {i: plant.kinematics(plant.arm_of_hand[i]) for i in HANDS}
         _, arm_R = plant.arm_base_pose()
@@ -76,27 +88,31 @@ def test_wrist_sensor_gives_the_contact_force_on_the_box():
                                                                       truth)
 
 
-def test_pedestal_inside_the_table_is_refused():
+@robots
+def test_pedestal_inside_the_table_is_refused(robot):
     cfg = load_config(None, [], overlays=("exp1",))  # the hands plant's table, no sda5f overlay
     with pytest.raises(ValueError, match=r"sda5f\.base_position.*pedestal inside the table"):
-        with Sda5fPlant(cfg) as plant:
+        with make_plant(robot, cfg) as plant:
             plant.reset()
 
 
-def test_unreachable_box_is_refused_with_a_hint():
+@robots
+def test_unreachable_box_is_refused_with_a_hint(robot):
     cfg = config("box.initial_position=[-0.45, 0.0]")
     with pytest.raises(ValueError, match=r"cannot reach .*sda5f\.base_position"):
-        with Sda5fPlant(cfg) as plant:
+        with make_plant(robot, cfg) as plant:
             plant.reset()
 
 
-def test_missing_urdf_is_named(tmp_path):
+@robots
+def test_missing_urdf_is_named(tmp_path, robot):
     with pytest.raises(ValueError, match="no such file"):
-        Sda5fPlant(config(f"sda5f.urdf='{tmp_path / 'robot.urdf'}'"))
+        make_plant(robot, config(f"sda5f.urdf='{tmp_path / 'robot.urdf'}'"))
 
 
-def test_command_without_joint_velocities_is_named():
-    with Sda5fPlant(config()) as plant:
+@robots
+def test_command_without_joint_velocities_is_named(robot):
+    with make_plant(robot, config()) as plant:
         s = plant.reset()
         command = hold_command(plant, s)
         del command["arm2_joint_velocity"]
@@ -110,9 +126,10 @@ def test_command_without_joint_velocities_is_named():
             plant.step(command)
 
 
-def test_arm_controller_names_missing_or_wrong_joint_positions():
+@robots
+def test_arm_controller_names_missing_or_wrong_joint_positions(robot):
     cfg = config("sensing.enabled=false")  # the plant's sensor dict as it is
-    with Sda5fPlant(cfg) as plant:
+    with make_plant(robot, cfg) as plant:
         s = plant.reset()
         ctrl = runtime.Controller(controller_settings(cfg, "qs", plant.arm_settings()))
         assert ctrl.has_arms
@@ -131,12 +148,13 @@ def test_arm_controller_names_missing_or_wrong_joint_positions():
         controller_settings(cfg, "qs")).tick(s)
 
 
+@robots
 @pytest.mark.parametrize("policy, paper_s", [("ds", 2.2), ("qs", 5.6)])
-def test_exp1_walked_by_the_robot(exp1_records, policy, paper_s):
+def test_exp1_walked_by_the_robot(robot, policy, paper_s):
     """Issue 3's criteria on the robot: success measured in the plant, the paper's times within
     10 %, two steps of 0.085 m +- 5 mm, support slip and final error inside the tolerances."""
     cfg = config()
-    r = exp1_records[policy]
+    r = exp1_records(robot)[policy]
     assert r.success, r.failure
     assert [s.mode for s in r.steps] == [policy.upper()] * 2
     assert abs(r.duration_s - paper_s) <= 0.1 * paper_s
@@ -146,13 +164,14 @@ def test_exp1_walked_by_the_robot(exp1_records, policy, paper_s):
     assert r.final_position_error_m < cfg["success.position_tol_m"]
 
 
-def test_sim_walked_by_the_robot_switches_qs_then_ds():
-    r = run_walk(config(scenario="sim"), "sda5f", "sim", "graph")
+@robots
+def test_sim_walked_by_the_robot_switches_qs_then_ds(robot):
+    r = run_walk(config(scenario="sim"), robot, "sim", "graph")
     assert r.success, r.failure
     assert [s.mode for s in r.steps] == ["QS", "DS", "DS", "DS"]
 
 
-def test_ik_solves_reachable_targets_in_the_walk_workspace(exp1_records):
+def test_ik_solves_reachable_targets_in_the_walk_workspace():
     """Targets: FK of joint configurations sampled around those the arms took during the walk
     (reachable by construction); IK from the grasp posture at the start must solve >= 99 %."""
     cfg = config("sensing.enabled=false", scenario="sim")  # the plant's sensors as they are
@@ -184,3 +203,59 @@ def test_ik_solves_reachable_targets_in_the_walk_workspace(exp1_records):
                     total += 1
     assert total >= 200
     assert solved / total >= 0.99, f"IK solved {solved}/{total}"
+
+
+# ---------------------------------------------------------------------- the MuJoCo robot's servos
+def _mujoco_robot(*overrides):
+    plant = make_plant("mujoco-sda5f", config(*overrides))
+    return plant, plant.reset()
+
+
+def test_mujoco_robot_keeps_the_urdf_s_fixed_links_and_drives_every_joint():
+    """fusestatic off: the wrist sensor's link is a body of its own (its frame is where the
+    wrist force is read); one velocity actuator per revolute joint (torso + 2 x 7)."""
+    plant, _ = _mujoco_robot()
+    with plant:
+        names = {plant.model.body(b).name for b in range(plant.model.nbody)}
+        for arm in ("arm_left", "arm_right"):
+            assert f"sda5f/{arm}_link_ft_sensor" in names and f"sda5f/{arm}_link_tool0" in names
+        assert plant.model.nu == 1 + 2 * ARM_JOINTS
+
+
+def test_mujoco_robot_joint_velocities_are_held_within_the_urdf_limits():
+    """A command beyond a joint's URDF velocity limit is clamped to it (the wrist roll: 6.1
+    rad/s); reaching it takes the joint's effort (7.35 N m) for a while, never more."""
+    plant, s = _mujoco_robot()
+    with plant:
+        arm = plant.kinematics(plant.arm_of_hand[1])
+        limit = arm.velocity_limits[-1]
+        velocity = {1: np.zeros(ARM_JOINTS), 2: np.zeros(ARM_JOINTS)}
+        velocity[1][-1] = 100.0
+        effort = plant._servo_effort
+        peak = np.zeros_like(effort)
+        reached = []
+        for _ in range(10):
+            s = plant.step(hold_command(plant, s, velocity))
+            peak = np.maximum(peak, np.abs(plant.servo_torque))
+            reached.append(s["arm1_joint_velocity"][-1])
+        assert max(reached) <= limit + 1e-6
+        assert reached[-1] > 0.99 * limit, reached
+        assert plant.saturated_steps > 0  # the first steps need more than the effort
+        assert np.all(peak <= effort * (1 + 1e-9)), (peak, effort)
+
+
+def test_mujoco_robot_servo_lags_its_holding_torque_over_its_gain():
+    """Within its effort each servo is a velocity loop of gain mujoco.joint_velocity_gain: a
+    joint holding a torque tau (the arm's weight) lags its command by tau / gain, so doubling
+    the gain halves the lag of the joints told to stand still."""
+    lags = []
+    for gain in (1.0e3, 2.0e3):
+        plant, s = _mujoco_robot(f"mujoco.joint_velocity_gain={gain}")
+        with plant:
+            velocity = {1: np.zeros(ARM_JOINTS), 2: np.zeros(ARM_JOINTS)}
+            s = plant.step(hold_command(plant, s, velocity))
+            lags.append(np.abs(s["arm1_joint_velocity"][:3]))
+            assert np.allclose(lags[-1], np.abs(plant.servo_torque[1:4]) / gain, rtol=1e-6)
+    assert np.all(lags[0] > 5e-3)  # the shoulder and elbow carry the arm
+    # Half, give or take the torque's change with the slightly different sag (~10 %).
+    assert np.all((lags[1] / lags[0] > 0.45) & (lags[1] / lags[0] < 0.6)), lags

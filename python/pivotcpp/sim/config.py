@@ -109,6 +109,8 @@ class PlantConfig:
     mujoco_cone: str
     mujoco_impratio: float
     mujoco_noslip_iterations: int
+    mujoco_joint_velocity_gain: float
+    mujoco_armature_per_effort: float
     # camera.* — the fixed set of three cameras
     camera_rate_hz: float
     camera_width: int

@@ -99,25 +99,32 @@ class MujocoHandsPlant(ClosingPlant):
         self.box_body = ids(model, mujoco.mjtObj.mjOBJ_BODY, "box")
         self.box_geom = ids(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
         self.table_geom = ids(model, mujoco.mjtObj.mjOBJ_GEOM, "table")
-        self.ball_bodies = {i: ids(model, mujoco.mjtObj.mjOBJ_BODY, f"hand{i}") for i in HANDS}
-        self.ball_geoms = {i: ids(model, mujoco.mjtObj.mjOBJ_GEOM, f"hand{i}") for i in HANDS}
-        self._qadr = {b: int(model.jnt_qposadr[model.body_jntadr[b]])
-                      for b in range(1, model.nbody)}
-        self._vadr = {b: int(model.jnt_dofadr[model.body_jntadr[b]])
-                      for b in range(1, model.nbody)}
+        self._find_hands(model)
+        free = [b for b in range(1, model.nbody) if model.body_jntnum[b] == 1 and
+                model.jnt_type[model.body_jntadr[b]] == mujoco.mjtJoint.mjJNT_FREE]
+        self._qadr = {b: int(model.jnt_qposadr[model.body_jntadr[b]]) for b in free}
+        self._vadr = {b: int(model.jnt_dofadr[model.body_jntadr[b]]) for b in free}
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers = {}
 
-    def reset(self) -> dict:
-        """Build a fresh world, let contacts form, return the first sensors at t = 0. Every
-        reset gives bit-identical states."""
+    def _find_hands(self, model) -> None:
+        """The bodies and geoms of the two balls (hand 1, hand 2)."""
+        ids = mujoco.mj_name2id
+        self.ball_bodies = {i: ids(model, mujoco.mjtObj.mjOBJ_BODY, f"hand{i}") for i in HANDS}
+        self.ball_geoms = {i: ids(model, mujoco.mjtObj.mjOBJ_GEOM, f"hand{i}") for i in HANDS}
+
+    def _restart(self) -> None:
+        """A fresh world: the model compiled from the configuration, time and records at 0."""
         if not self._open:
             raise RuntimeError("the plant is closed")
         self.spec = build_spec(self.config, self._views, self._cache_dir)
         model = self.spec.compile()
         self._compiled(model, mujoco.MjData(model))
         mujoco.mj_forward(self.model, self.data)
+        self._restart_records()
+
+    def _restart_records(self) -> None:
         self._t = 0.0
         self._pushes = []
         self._next_frame = 0
@@ -125,6 +132,11 @@ class MujocoHandsPlant(ClosingPlant):
         self.disturbances_applied = []
         for d in self.disturbances:
             d.reset()
+
+    def reset(self) -> dict:
+        """Build a fresh world, let contacts form, return the first sensors at t = 0. Every
+        reset gives bit-identical states."""
+        self._restart()
         self._q_cmd_prev = {}
         hold = parse_hand_commands(self.command_following_box(*self.box_state()))
         for _ in range(max(1, self.config.sim_settle_steps)):
@@ -165,7 +177,15 @@ class MujocoHandsPlant(ClosingPlant):
         mujoco.mj_step(self.model, self.data)
 
     def _physics_step(self) -> None:
-        m, d = self.model, self.data
+        self._apply_pushes()
+        self._engine_step()
+
+    def _engine_step(self) -> None:
+        mujoco.mj_step(self.model, self.data)
+
+    def _apply_pushes(self) -> None:
+        """The pushes' force on the box for the next physics step (their steps counted down)."""
+        d = self.data
         d.xfrc_applied[self.box_body] = 0.0
         if self._pushes:
             centre, quat = self.box_state()[:2]
@@ -179,7 +199,6 @@ class MujocoHandsPlant(ClosingPlant):
                 d.xfrc_applied[self.box_body, 3:] += np.cross(point - com, push[0])
                 push[2] -= 1
             self._pushes = [push for push in self._pushes if push[2] > 0]
-        mujoco.mj_step(m, d)
 
     # ------------------------------------------------------------------ the ball drive
     def _body_state(self, body: int):

@@ -126,6 +126,9 @@ PLANTS: dict[str, PlantSpec] = {
                        "PyBullet: the SDA5F's velocity-controlled arms, IK, wrist sensors"),
     "mujoco": PlantSpec("pivotcpp.sim.mujoco_hands:MujocoHandsPlant", (),
                         "MuJoCo: the hands plant's world and ball drive in a second engine"),
+    "mujoco-sda5f": PlantSpec("pivotcpp.sim.mujoco_sda5f:MujocoSda5fPlant", ("sda5f",),
+                              "MuJoCo: the SDA5F of the sda5f plant, its URDF compiled by "
+                              "MuJoCo"),
 }
 
 

@@ -38,10 +38,11 @@ from .config import PlantConfigError, _show
 from .hands import command_array, parse_hand_commands
 from .rotation import quat_from_matrix, quat_to_matrix
 
-__all__ = ["Sda5fPlant", "default_urdf_path", "grasp_rotation_body", "ARM_JOINTS"]
+__all__ = ["ARM_JOINTS", "ARM_NAMES", "RobotModel", "Sda5fPlant", "default_urdf_path",
+           "grasp_rotation_body"]
 
 ARM_JOINTS = 7
-_ARM_NAMES = ("arm_left", "arm_right")
+ARM_NAMES = ("arm_left", "arm_right")
 _TORSO_JOINT = "torso_joint_b1"
 _ARM_BASE_LINK = "torso_link_b1"
 
@@ -78,12 +79,14 @@ def grasp_rotation_body(hand: int, yaw_deg: float, pitch_deg: float, roll_deg: f
             @ _rot(2, math.radians(roll_deg)))
 
 
-class RobotArms:
-    """The sda5f plant's drive: the SDA5F of the URDF, its balls on the tool flanges, joints
-    velocity-controlled, wrist force sensors. The URDF is checked before PyBullet connects: a
-    bad one leaves nothing behind."""
+class RobotModel:
+    """What every SDA5F plant knows of the robot, whatever its engine: the URDF (checked before
+    an engine meets it: a bad one leaves nothing behind), its kinematics, where the robot stands,
+    the grasp, the controller's ``ArmSettings`` and the command's joint velocities. ``plant``
+    gives ``config``, ``hand_contact_body(hand)`` and ``_require_built()``; the engine's part
+    sets ``arm_of_hand`` when it builds the robot."""
 
-    def __init__(self, plant: BulletPlant, urdf_path=None):
+    def __init__(self, plant, urdf_path=None):
         self.plant = plant
         cfg = plant.config
         self.urdf_path = Path(urdf_path) if urdf_path is not None else (
@@ -92,16 +95,7 @@ class RobotArms:
             raise PlantConfigError(f"sda5f.urdf: no such file {str(self.urdf_path)!r}")
         self._kin: dict[str, object] = {}
         self._check_urdf()
-        self.robot_id = -1
         self.arm_of_hand: dict[int, str] = {}
-        self.ball_ids: dict[int, int] = {}
-        self._joints: dict[int, list[int]] = {}
-        self._ft_joint: dict[int, int] = {}
-        self._ball_link: dict[int, int] = {}
-        self._below_sensor_kg: dict[int, float] = {}
-        self._force_sum = {i: np.zeros(3) for i in HANDS}
-        self._forces = {i: np.zeros(3) for i in HANDS}
-        self._contacts = {i: False for i in HANDS}
 
     def _check_urdf(self):
         """The URDF must parse and hold the chains and links the plant drives (base_link ->
@@ -109,7 +103,7 @@ class RobotArms:
         the kinematics' reason (a joint without limits, an unknown link, ...) otherwise, before
         PyBullet meets it (its own error is only 'Cannot load URDF file')."""
         try:
-            for name in ("torso", *_ARM_NAMES):
+            for name in ("torso", *ARM_NAMES):
                 self.kinematics(name)
         except ValueError as exc:
             raise PlantConfigError(f"sda5f.urdf {str(self.urdf_path)!r}: {exc}") from None
@@ -167,22 +161,75 @@ class RobotArms:
         s.base_quaternion_world = quat_from_matrix(R)
         return s
 
-    # ------------------------------------------------------------------ world
-    def _check_placement(self):
-        """The pedestal (base_link's collision box, as the URDF gives it) must stand clear of
-        the table top."""
+    def check_placement(self, pedestal_half_m: float) -> None:
+        """The pedestal (base_link's collision box, half its larger horizontal side as the
+        engine built it) must stand clear of the table top."""
         cfg = self.plant.config
         pos, _ = self.base_pose()
-        shapes = p.getCollisionShapeData(self.robot_id, -1, physicsClientId=self.plant.client)
-        pedestal_half = max(float(np.max(np.asarray(shape[3][:2]))) / 2 for shape in shapes)
         half = np.asarray(cfg.table_size) / 2
-        gap = np.abs(pos[:2] - np.asarray(cfg.table_center)) - half - pedestal_half
+        gap = np.abs(pos[:2] - np.asarray(cfg.table_center)) - half - pedestal_half_m
         if pos[2] < cfg.table_height and np.all(gap < 0):
             raise PlantConfigError(
                 f"sda5f.base_position {_show(pos)} puts the robot's pedestal inside the table "
                 f"(table.center {_show(cfg.table_center)}, table.size {_show(cfg.table_size)}); "
                 f"lay configs/sda5f.toml over the scenario (the CLI's --plant sda5f does) or "
                 f"move the table or the robot")
+
+    def assign_arms(self, shoulders: Mapping, box_position, box_quaternion) -> None:
+        """Which arm serves which face: the one whose shoulder (``shoulders``: arm name → world
+        position of its link_1_s) is on that side of the box."""
+        R = quat_to_matrix(box_quaternion)
+        side = {arm: float((R.T @ (np.asarray(shoulders[arm], float)
+                                   - np.asarray(box_position, float)))[1]) for arm in ARM_NAMES}
+        order = sorted(ARM_NAMES, key=side.get)
+        self.arm_of_hand = {1: order[0], 2: order[1]}
+
+    def start_joints(self, hand: int, box_position, box_quaternion) -> np.ndarray:
+        """The joint angles (shoulder first) of the arm serving ``hand`` that put its ball at the
+        grasp of the box as it stands (inverse kinematics from the URDF's posture)."""
+        arm = self.arm_of_hand[hand]
+        kin = self.kinematics(arm)
+        arm_pos, arm_R = self.arm_base_pose()
+        target, R_target = self.grasp_pose(hand, box_position, box_quaternion)
+        q, result = kin.ik_result(arm_R.T @ (target - arm_pos),
+                                  quat_from_matrix(arm_R.T @ R_target), kin.posture)
+        if not result.ok:
+            raise PlantConfigError(
+                f"sda5f: the {arm} cannot reach the box's grasp at the start (IK error "
+                f"{1000 * result.position_error_m:.1f} mm); move the robot "
+                f"(sda5f.base_position) or the box (box.initial_position)")
+        return np.asarray(q, float)
+
+    def parse(self, command: Mapping) -> dict:
+        parsed = parse_hand_commands(command)
+        for i in HANDS:
+            parsed[i]["joint_velocity"] = command_array(
+                command, f"arm{i}_joint_velocity", ARM_JOINTS,
+                ": joint velocities, rad/s; the sda5f plant needs the arm controller's output")
+        return parsed
+
+
+class RobotArms(RobotModel):
+    """The sda5f plant's drive: the SDA5F of the URDF in PyBullet, its balls on the tool
+    flanges, joints velocity-controlled, wrist force sensors."""
+
+    def __init__(self, plant: BulletPlant, urdf_path=None):
+        super().__init__(plant, urdf_path)
+        self.robot_id = -1
+        self.ball_ids: dict[int, int] = {}
+        self._joints: dict[int, list[int]] = {}
+        self._ft_joint: dict[int, int] = {}
+        self._ball_link: dict[int, int] = {}
+        self._below_sensor_kg: dict[int, float] = {}
+        self._force_sum = {i: np.zeros(3) for i in HANDS}
+        self._forces = {i: np.zeros(3) for i in HANDS}
+        self._contacts = {i: False for i in HANDS}
+
+    # ------------------------------------------------------------------ world
+    def _check_placement(self):
+        shapes = p.getCollisionShapeData(self.robot_id, -1, physicsClientId=self.plant.client)
+        self.check_placement(max(float(np.max(np.asarray(shape[3][:2]))) / 2
+                                 for shape in shapes))
 
     def build(self):
         c, cfg = self.plant.client, self.plant.config
@@ -200,7 +247,7 @@ class RobotArms:
             # No joint friction/damping: the motors do the work.
             p.changeDynamics(self.robot_id, j, linearDamping=0.0, angularDamping=0.0,
                              physicsClientId=c)
-        required = [_TORSO_JOINT] + [f"{arm}_{part}" for arm in _ARM_NAMES
+        required = [_TORSO_JOINT] + [f"{arm}_{part}" for arm in ARM_NAMES
                                      for part in ("link_1_s", "joint_ft_sensor", "link_ft_sensor",
                                                   "ball")]
         missing = [name for name in required if name not in names]
@@ -210,18 +257,10 @@ class RobotArms:
                                    f"drives the SDA5F of urdf/sda5f.urdf)")
         self._torso = names[_TORSO_JOINT]
 
-        # Which arm serves which face: the one whose shoulder is on that side of the box.
         box_pos, box_quat = self.plant.world.box_state()[:2]
-        R_box = quat_to_matrix(box_quat)
-        side = {}
-        for arm in _ARM_NAMES:
-            shoulder = p.getLinkState(self.robot_id, names[f"{arm}_link_1_s"],
-                                      physicsClientId=c)[4]
-            side[arm] = float((R_box.T @ (np.asarray(shoulder) - box_pos))[1])
-        order = sorted(_ARM_NAMES, key=lambda a: side[a])
-        self.arm_of_hand = {1: order[0], 2: order[1]}
-
-        arm_pos, arm_R = self.arm_base_pose()
+        self.assign_arms({arm: p.getLinkState(self.robot_id, names[f"{arm}_link_1_s"],
+                                              physicsClientId=c)[4] for arm in ARM_NAMES},
+                         box_pos, box_quat)
         self.ball_ids = {}
         for i in HANDS:
             arm = self.arm_of_hand[i]
@@ -232,14 +271,7 @@ class RobotArms:
             self._below_sensor_kg[i] = sum(
                 p.getDynamicsInfo(self.robot_id, names[link], physicsClientId=c)[0]
                 for link in (f"{arm}_link_ft_sensor", f"{arm}_ball"))
-            target, R_target = self.grasp_pose(i, box_pos, box_quat)
-            q, result = kin.ik_result(arm_R.T @ (target - arm_pos),
-                                      quat_from_matrix(arm_R.T @ R_target), kin.posture)
-            if not result.ok:
-                raise PlantConfigError(
-                    f"sda5f: the {arm} cannot reach the box's grasp at the start (IK error "
-                    f"{1000 * result.position_error_m:.1f} mm); move the robot "
-                    f"(sda5f.base_position) or the box (box.initial_position)")
+            q = self.start_joints(i, box_pos, box_quat)
             for j, qj in zip(self._joints[i], q):
                 p.resetJointState(self.robot_id, j, float(qj), 0.0, physicsClientId=c)
             p.enableJointForceTorqueSensor(self.robot_id, self._ft_joint[i], True,
@@ -263,14 +295,6 @@ class RobotArms:
         for i in HANDS:
             command[f"arm{i}_joint_velocity"] = np.zeros(ARM_JOINTS)
         return command
-
-    def parse(self, command: Mapping) -> dict:
-        parsed = parse_hand_commands(command)
-        for i in HANDS:
-            parsed[i]["joint_velocity"] = command_array(
-                command, f"arm{i}_joint_velocity", ARM_JOINTS,
-                ": joint velocities, rad/s; the sda5f plant needs the arm controller's output")
-        return parsed
 
     def settle_step(self, parsed: dict) -> None:
         pass  # reset()'s settling: joints held still (the velocities set in build())
