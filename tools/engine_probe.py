@@ -14,6 +14,11 @@ against MuJoCo `mujoco`). Each prints what the docs quote.
         above the table, where it is against its first sample on the table, whether measure()
         has it on the table, and the reference Euler angles
 
+    python tools/engine_probe.py servo [KEY=VALUE ...]
+        the mujoco-sda5f robot at its grasp, the left wrist roll (joint 7) told 5 rad/s: its
+        velocity after 10, 30, 60 ms; and exp1's DS walk: as configured, and without the
+        joints' armature
+
 Run from the repository root with the package importable (``make setup``, or
 ``PYTHONPATH=python``).
 """
@@ -89,6 +94,33 @@ def landing(plant_name: str, vertex: int, overlay: str, policy: str, t_min: floa
               f"on the table {int(on)}  node {node}  reference {np.round(ref, 2)} deg")
 
 
+def servo(overrides: dict) -> None:
+    from pivotcpp.config import load_config
+    from pivotcpp.experiments.driver import run_walk
+    from pivotcpp.sim.plant import make_plant, plant_overlays
+
+    for label, extra in (("as configured", []), ("no armature",
+                                                 ["mujoco.armature_per_effort=0"])):
+        keys = [f"{k}={v}" for k, v in overrides.items()] + extra
+        cfg = load_config(None, keys, overlays=("exp1",) + plant_overlays("mujoco-sda5f"))
+        with make_plant("mujoco-sda5f", cfg) as plant:
+            s = plant.reset()
+            command = plant.command_following_box(s["box_position"], s["box_quaternion"])
+            target = {1: np.zeros(7), 2: np.zeros(7)}
+            target[1][6] = 5.0  # the wrist roll: 7.35 N m
+            command.update({f"arm{i}_joint_velocity": target[i] for i in (1, 2)})
+            velocity = []
+            for _ in range(10):
+                s = plant.step(command)
+                velocity.append(s["arm1_joint_velocity"][6])
+        walk = run_walk(load_config(None, keys + ["sensing.enabled=false"],
+                                    overlays=("exp1",) + plant_overlays("mujoco-sda5f")),
+                        "mujoco-sda5f", "ds", "ds")
+        print(f"{label:14}: the wrist roll told 5 rad/s is at {velocity[0]:.2f}, "
+              f"{velocity[2]:.2f}, {velocity[5]:.2f} rad/s after 10, 30, 60 ms; exp1's DS walk "
+              f"(sensing off) {'succeeds' if walk.success else 'fails: ' + walk.failure}")
+
+
 def _pairs(args) -> dict:
     import tomllib
 
@@ -100,11 +132,13 @@ def _pairs(args) -> dict:
 
 
 def main(argv) -> int:
-    if not argv or argv[0] not in ("coulomb", "grip", "landing"):
+    if not argv or argv[0] not in ("coulomb", "grip", "landing", "servo"):
         print(__doc__)
         return 2
     if argv[0] == "coulomb":
         coulomb(_pairs(argv[1:]))
+    elif argv[0] == "servo":
+        servo(_pairs(argv[1:]))
     elif argv[0] == "grip":
         grip(argv[1], _pairs(argv[2:]))
     else:

@@ -224,24 +224,33 @@ def test_mujoco_robot_keeps_the_urdf_s_fixed_links_and_drives_every_joint():
 
 def test_mujoco_robot_joint_velocities_are_held_within_the_urdf_limits():
     """A command beyond a joint's URDF velocity limit is clamped to it (the wrist roll: 6.1
-    rad/s); reaching it takes the joint's effort (7.35 N m) for a while, never more."""
+    rad/s); getting there takes the joint's effort (7.35 N m), never more: in the first period
+    the roll gains effort x period / its inertia (armature included)."""
     plant, s = _mujoco_robot()
     with plant:
+        m, d = plant.model, plant.data
         arm = plant.kinematics(plant.arm_of_hand[1])
         limit = arm.velocity_limits[-1]
+        roll = plant._arm_ctrl[1][-1]  # its actuator
+        dof = m.jnt_dofadr[m.actuator_trnid[roll, 0]]
+        import mujoco  # after pivotcpp, which picks the headless renderer (MUJOCO_GL)
+
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        inertia = M[dof, dof]  # the roll's own inertia, armature included
         velocity = {1: np.zeros(ARM_JOINTS), 2: np.zeros(ARM_JOINTS)}
         velocity[1][-1] = 100.0
-        effort = plant._servo_effort
-        peak = np.zeros_like(effort)
-        reached = []
+        peak, reached = 0.0, []
         for _ in range(10):
             s = plant.step(hold_command(plant, s, velocity))
-            peak = np.maximum(peak, np.abs(plant.servo_torque))
+            peak = max(peak, abs(d.actuator_force[roll]))
             reached.append(s["arm1_joint_velocity"][-1])
-        assert max(reached) <= limit + 1e-6
-        assert reached[-1] > 0.99 * limit, reached
-        assert plant.saturated_steps > 0  # the first steps need more than the effort
-        assert np.all(peak <= effort * (1 + 1e-9)), (peak, effort)
+        effort = plant.servo_effort[roll]
+        assert effort == pytest.approx(7.35)
+        assert reached[0] == pytest.approx(effort * 0.01 / inertia, rel=0.1), (reached, inertia)
+        assert peak == pytest.approx(effort)
+        # Up to the limit, never past it (the ball spinning on the face drags it a little).
+        assert max(reached) <= limit + 1e-6 and min(reached[-3:]) > 0.95 * limit, reached
 
 
 def test_mujoco_robot_servo_lags_its_holding_torque_over_its_gain():
@@ -255,7 +264,8 @@ def test_mujoco_robot_servo_lags_its_holding_torque_over_its_gain():
             velocity = {1: np.zeros(ARM_JOINTS), 2: np.zeros(ARM_JOINTS)}
             s = plant.step(hold_command(plant, s, velocity))
             lags.append(np.abs(s["arm1_joint_velocity"][:3]))
-            assert np.allclose(lags[-1], np.abs(plant.servo_torque[1:4]) / gain, rtol=1e-6)
+            torque = np.abs(plant.data.actuator_force[plant._arm_ctrl[1][:3]])
+            assert np.allclose(lags[-1], torque / gain, rtol=0.05), (lags[-1], torque / gain)
     assert np.all(lags[0] > 5e-3)  # the shoulder and elbow carry the arm
     # Half, give or take the torque's change with the slightly different sag (~10 %).
     assert np.all((lags[1] / lags[0] > 0.45) & (lags[1] / lags[0] < 0.6)), lags

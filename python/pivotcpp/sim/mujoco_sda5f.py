@@ -11,17 +11,21 @@ IK that places the arms at the start, the controller's ``ArmSettings``):
   (``fusestatic`` off), so the wrist sensor's link is a body of its own; the robot does not
   collide with itself (as PyBullet loads it) and collides with the box, table and bottle.
 - **Joints velocity-controlled**, as on the FS100: one velocity actuator per joint (torso held
-  at 0) with ``mujoco.joint_velocity_gain``, its command clamped to the URDF's velocity limit
-  and its torque to the URDF's effort × ``sda5f.effort_scale``.
+  at 0) with ``mujoco.joint_velocity_gain``, integrated implicitly, its command clamped to the
+  URDF's velocity limit and its torque to the URDF's effort × ``sda5f.effort_scale``. Each
+  joint carries a reflected motor inertia (``mujoco.armature_per_effort`` × its effort; the
+  URDF gives none): without it the wrist's links are so light next to the servo's gain that
+  the ball's contact with the box rings and the hands let go (tools/engine_probe.py servo).
 - **The rubber ball**: MuJoCo's contacts are stiff (mujoco.*), and the force loop around a
   velocity-controlled arm needs a finite stiffness (docs/traps.md, "Admittance on stiff
   contact"); the ball rides on a sprung slide along the face's normal
   (``sda5f.contact_stiffness`` and ``sda5f.contact_damping``: the compliance PyBullet gives the
   ball's contact). The hand's position is the ball's rest position on the flange.
-- **Wrist force sensors**: MuJoCo ``force`` sensors at the ``*_link_ft_sensor`` frames (the
-  force the tool flange applies to the sensor's side), turned into the force the ball applies ON
-  the box by removing the weight below the sensor, as the PyBullet robot's are; the mean over the
-  period's physics steps.
+- **Wrist force sensors** at the ``*_link_ft_sensor`` links: the force the tool flange applies
+  to the sensor's side (MuJoCo's interaction force of that body with its parent), turned into
+  the force the ball applies ON the box by removing the weight below the sensor, as the PyBullet
+  robot's are; the mean over the period's physics steps. The interaction force is computed from
+  the accelerations the implicit step produced.
 """
 
 from __future__ import annotations
@@ -44,8 +48,6 @@ _TORSO_JOINT = "torso_joint_b1"
 _PREFIX = "sda5f/"  # the robot's names in the world model (the URDF's, prefixed)
 _ROBOT_GEOM_TYPE = 2  # contype: the robot's geoms touch the world's (conaffinity 1), not each other
 _MOTION = 6  # mj_objectVelocity's (angular, linear) vector
-_STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # what a step reads: taken again from it
-_SERVO_PASSES = 4  # a step taken with more joints at their effort each pass (15 joints: rare)
 
 
 def robot_spec(robot: RobotModel) -> mujoco.MjSpec:
@@ -123,10 +125,13 @@ class MujocoSda5fPlant(MujocoHandsPlant):
             joint.damping, joint.frictionloss = [0.0, 0.0, 0.0], 0.0
             joint.armature = (cfg.mujoco_armature_per_effort * cfg.sda5f_effort_scale
                               * self._urdf_effort[joint.name])
-            joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE  # the servo's own clamp
+            joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE  # the actuator's clamp
             actuator = robot.add_actuator(name=joint.name, target=joint.name,
                                           trntype=mujoco.mjtTrn.mjTRN_JOINT)
             actuator.set_to_velocity(kv=kv)
+            effort = cfg.sda5f_effort_scale * self._urdf_effort[joint.name]
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.forcerange = [-effort, effort]
         for arm in ARM_NAMES:
             ft = robot.body(f"{arm}_link_ft_sensor")
             ball = robot.body(f"{arm}_ball")
@@ -200,16 +205,11 @@ class MujocoSda5fPlant(MujocoHandsPlant):
             kin = self.robot.kinematics(arm)
             limits.update(zip(kin.joint_names, kin.velocity_limits))
         self._servo_vmax = np.array([float(limits[n]) for n in names])
-        self._servo_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]]
-                                    for a in range(model.nu)])
-        self._servo_effort = np.array([self.config.sda5f_effort_scale * self._urdf_effort[n]
-                                       for n in names])
+        self.servo_effort = np.array([self.config.sda5f_effort_scale * self._urdf_effort[n]
+                                      for n in names])  # N m, the actuators' order
         self._servo_target = np.zeros(model.nu)
-        self._state = np.zeros(mujoco.mj_stateSize(model, _STATE))
         self._qvel_before = np.zeros(model.nv)
         self._ft_body = ft_body
-        self.saturated_steps = 0  # physics steps taken again with joints at their effort
-        self.servo_torque = np.zeros(model.nu)  # each joint's torque in the last step, N m
 
     # ------------------------------------------------------------------ stepping
     def reset(self) -> dict:
@@ -250,39 +250,14 @@ class MujocoSda5fPlant(MujocoHandsPlant):
         return self._sensors()
 
     def _engine_step(self) -> None:
-        """One physics step with each joint's servo: a stiff velocity loop (torque
-        joint_velocity_gain × (target − velocity), integrated implicitly, so that within a step
-        it nearly reaches its target whatever the joint's inertia, as PyBullet's velocity motor
-        does), limited to the joint's effort. The limit is applied to the torque the implicit
-        step actually exerted, gain × (target − velocity at the step's end): where that exceeds
-        the effort, the step is taken again from the same state with those joints' motors at
-        their effort (a constant torque, which falls short of the target and cannot overshoot
-        it). MuJoCo's own force clamp cannot be used here: it clamps the force but not the
-        implicit step's damping, and the arm's light modes then oscillate from one step to the
-        next (docs/plant.md, "The `mujoco-sda5f` plant")."""
+        """One physics step, each joint's servo at its target velocity, then the bodies'
+        interaction forces for the accelerations the step produced: mj_step's own come from its
+        explicit forward pass, before the implicit damping of the servos, and read a stiff
+        servo's torque as large forces on the wrist."""
         m, d = self.model, self.data
-        kv = self.config.mujoco_joint_velocity_gain
-        saturated = np.zeros(m.nu, bool)
-        sign = np.zeros(m.nu)
-        mujoco.mj_getState(m, d, self._state, _STATE)
         self._qvel_before[:] = d.qvel
-        for attempt in range(_SERVO_PASSES):
-            m.actuator_gainprm[:, 0] = np.where(saturated, 1.0, kv)
-            m.actuator_biasprm[:, 2] = np.where(saturated, 0.0, -kv)
-            d.ctrl[:] = np.where(saturated, sign * self._servo_effort, self._servo_target)
-            mujoco.mj_step(m, d)
-            exerted = kv * (self._servo_target - d.qvel[self._servo_dof])
-            self.servo_torque = np.where(saturated, sign * self._servo_effort, exerted)
-            over = ~saturated & (np.abs(exerted) > self._servo_effort)
-            if not over.any() or attempt == _SERVO_PASSES - 1:
-                break
-            saturated |= over
-            sign[over] = np.sign(exerted[over])
-            self.saturated_steps += 1
-            mujoco.mj_setState(m, d, self._state, _STATE)
-        # The bodies' interaction forces for the accelerations the step produced (mj_step's
-        # own are those of the explicit forward pass, before the implicit damping, and read a
-        # stiff servo's torque as thousands of newtons on the wrist).
+        d.ctrl[:] = self._servo_target
+        mujoco.mj_step(m, d)
         d.qacc[:] = (d.qvel - self._qvel_before) / m.opt.timestep
         mujoco.mj_rnePostConstraint(m, d)
 
