@@ -60,6 +60,7 @@ demo: setup
 	$(VENV)/bin/pivotcpp run exp1 --seeds 10 --workers $(JOBS) --out $(OUT)/exp1
 	$(VENV)/bin/pivotcpp run exp1 --plant sda5f --seeds 5 --workers $(JOBS) --out $(OUT)/exp1_sda5f
 	$(VENV)/bin/pivotcpp run exp1 --plant mujoco --seeds 5 --workers $(JOBS) --out $(OUT)/exp1_mujoco
+	$(VENV)/bin/pivotcpp run exp1 --plant mujoco-sda5f --seeds 5 --workers $(JOBS) --out $(OUT)/exp1_mujoco_sda5f
 	rm -f $(OUT)/exp2/table2.md
 	$(VENV)/bin/pivotcpp run exp2 --seeds 10 --workers $(JOBS) --set exp2.sweep_step_kg=0.5 \
 	  --out $(OUT)/exp2 || { [ $$? -eq 1 ] && [ -f $(OUT)/exp2/table2.md ] && \

@@ -1,8 +1,9 @@
 """``pivotcpp bench plant``: what a plant costs, engine by engine (docs/benchmarks.md).
 
 For each plant of ``--plants`` (default: the two engines' hands plants, ``hands`` and
-``mujoco``): the wall time of one control period (``plant.step``: sim.control_period_s of
-physics steps with the ball drive, the hands holding the box and squeezing), reported per
+``mujoco``; any registered plant): the wall time of one control period (``plant.step``:
+sim.control_period_s of physics steps with the ball drive, the hands holding the box and
+squeezing; a robot's joints told to hold still), reported per
 physics step too; of the engine's bare step (``plant.physics_step``: the engine alone, the
 ball drive's Python left out); and of one camera frame (``plant.render`` of each camera, at
 the run's configured size and at 640 × 480, after one untimed frame that builds the renderer).
@@ -21,6 +22,7 @@ import numpy as np
 
 from ..config import load_config
 from ..sim.plant import make_plant, plant_overlays
+from ..sim.sda5f import ARM_JOINTS
 from .report import write_outputs
 
 DEFAULT_PLANTS = ("hands", "mujoco")
@@ -39,8 +41,11 @@ def measure(plant_name: str, periods: int = 200, frames: int = 10) -> dict:
     with make_plant(plant_name, cfg) as plant:
         plant.reset()
         step = []
+        arms = plant.arm_settings() is not None  # a robot: its joints hold still
         for _ in range(periods):
             command = plant.command_following_box(*plant.box_state(), squeeze_n=30.0)
+            if arms:
+                command.update({f"arm{i}_joint_velocity": np.zeros(ARM_JOINTS) for i in (1, 2)})
             t0 = time.perf_counter()
             plant.step(command)
             step.append(time.perf_counter() - t0)
