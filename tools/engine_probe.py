@@ -19,6 +19,12 @@ against MuJoCo `mujoco`). Each prints what the docs quote.
         velocity after 10, 30, 60 ms; and exp1's DS walk: as configured, and without the
         joints' armature
 
+    python tools/engine_probe.py step-cost [KEY=VALUE ...]
+        the mujoco plant holding the box (squeeze 30 N): the median wall time of MuJoCo's bare
+        mj_step, of its parts (mj_forward, mj_collision), and of mj_step without the no-slip
+        pass and with the Euler integrator, each from the same state; and PyBullet's bare step
+        in the hands plant beside it
+
 Run from the repository root with the package importable (``make setup``, or
 ``PYTHONPATH=python``).
 """
@@ -121,6 +127,57 @@ def servo(overrides: dict) -> None:
               f"(sensing off) {'succeeds' if walk.success else 'fails: ' + walk.failure}")
 
 
+def step_cost(overrides: dict, samples: int = 3000) -> None:
+    import time
+
+    import mujoco
+
+    from pivotcpp.sim.plant import make_plant
+
+    def median_us(fn, reset=None) -> float:
+        times = []
+        for _ in range(samples):
+            if reset is not None:
+                reset()
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return float(np.median(times)) * 1e6
+
+    def holding(plant):
+        plant.reset()
+        for _ in range(30):
+            plant.step(plant.command_following_box(*plant.box_state(), squeeze_n=30.0))
+
+    with make_plant("hands", overrides) as plant:
+        holding(plant)
+        print(f"PyBullet step (hands plant)          {median_us(plant.physics_step):6.2f} us")
+    with make_plant("mujoco", overrides) as plant:
+        holding(plant)
+        m, d = plant.model, plant.data
+        kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.zeros(mujoco.mj_stateSize(m, kind))
+        mujoco.mj_getState(m, d, state, kind)
+
+        def again():
+            mujoco.mj_setState(m, d, state, kind)
+
+        rows = [("MuJoCo mj_step (mujoco plant)", lambda: mujoco.mj_step(m, d)),
+                ("  mj_forward", lambda: mujoco.mj_forward(m, d)),
+                ("  mj_collision", lambda: mujoco.mj_collision(m, d))]
+        for label, fn in rows:
+            print(f"{label:36} {median_us(fn, again):6.2f} us")
+        noslip = m.opt.noslip_iterations
+        m.opt.noslip_iterations = 0
+        print(f"{'  mj_step, no-slip pass off':36} "
+              f"{median_us(lambda: mujoco.mj_step(m, d), again):6.2f} us")
+        m.opt.noslip_iterations = noslip
+        m.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        print(f"{'  mj_step, Euler':36} {median_us(lambda: mujoco.mj_step(m, d), again):6.2f} us")
+        print(f"(contacts {d.ncon}, constraint rows {d.nefc}, solver iterations "
+              f"{d.solver_niter[0]})")
+
+
 def _pairs(args) -> dict:
     import tomllib
 
@@ -132,11 +189,13 @@ def _pairs(args) -> dict:
 
 
 def main(argv) -> int:
-    if not argv or argv[0] not in ("coulomb", "grip", "landing", "servo"):
+    if not argv or argv[0] not in ("coulomb", "grip", "landing", "servo", "step-cost"):
         print(__doc__)
         return 2
     if argv[0] == "coulomb":
         coulomb(_pairs(argv[1:]))
+    elif argv[0] == "step-cost":
+        step_cost(_pairs(argv[1:]))
     elif argv[0] == "servo":
         servo(_pairs(argv[1:]))
     elif argv[0] == "grip":

@@ -169,11 +169,15 @@ def test_the_qp_iteration_cap_can_be_changed_but_not_to_zero():
 
 
 # ---------------------------------------------------------------------------- closed loop
-def _walk(sets, policy="graph", overlays=("exp3",), realtime=False):
+ENGINES = ("hands", "mujoco")  # each fault walked in both physics engines
+engines = pytest.mark.parametrize("engine", ENGINES)
+
+
+def _walk(sets, policy="graph", overlays=("exp3",), realtime=False, *, engine):
     """A 2-step walk from the cameras (exp3's small, 15 Hz cameras) without the push."""
     base = ["walk.steps=2", "disturbance.push.force=0"] if "exp3" in overlays else ["walk.steps=2"]
     cfg = load_config(None, base + list(sets), overlays=overlays)
-    return driver.run_walk(cfg, "hands", "fault", policy, realtime=realtime)
+    return driver.run_walk(cfg, engine, "fault", policy, realtime=realtime)
 
 
 def _completed(run):
@@ -182,8 +186,9 @@ def _completed(run):
 
 
 @pytest.mark.slow
-def test_a_half_second_camera_dropout_is_bridged_by_the_hands():
-    run = _walk(["fault.camera_dropout_t=0.8", "fault.camera_dropout_s=0.5"])
+@engines
+def test_a_half_second_camera_dropout_is_bridged_by_the_hands(engine):
+    run = _walk(["fault.camera_dropout_t=0.8", "fault.camera_dropout_s=0.5"], engine=engine)
     _completed(run)
     assert [a["kind"] for a in run.faults["applied"]] == ["camera_dropout"]
     assert 7 <= run.faults["dropped_frames"] <= 8  # 0.5 s at 15 Hz
@@ -193,8 +198,9 @@ def test_a_half_second_camera_dropout_is_bridged_by_the_hands():
 
 
 @pytest.mark.slow
-def test_an_occluded_tag_leaves_the_walk_unchanged():
-    run = _walk(["fault.occluded_face=\"+z\""])
+@engines
+def test_an_occluded_tag_leaves_the_walk_unchanged(engine):
+    run = _walk(["fault.occluded_face=\"+z\""], engine=engine)
     _completed(run)
     assert [s.mode for s in run.steps] == ["DS", "DS"]
     assert run.sensing["invalid_frames"] == 0
@@ -206,16 +212,19 @@ def test_an_occluded_tag_leaves_the_walk_unchanged():
     ["fault.force_offset_t=0.0", "fault.force_offset_n=[0, 0, 3]"],
     ["noise.force_std_n=1.0", "noise.image_std=2"],
 ], ids=["spike", "offset", "noise"])
-def test_wrist_force_faults_and_noise_do_not_drop_the_box(fault):
-    _completed(_walk(fault))
+@engines
+def test_wrist_force_faults_and_noise_do_not_drop_the_box(fault, engine):
+    _completed(_walk(fault, engine=engine))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seconds", [0.01, 0.05, 0.5])
-def test_nan_sensor_samples_hold_the_previous_command(seconds):
+@engines
+def test_nan_sensor_samples_hold_the_previous_command(seconds, engine):
     """A glitch coasts on the last command; longer, the hands hold and, back, the plan waits for
     the time they held (without that, half a second ahead the support foot slipped 57 mm)."""
-    run = _walk(["fault.nan_t=1.0", f"fault.nan_s={seconds}"], overlays=("exp1",))
+    run = _walk(["fault.nan_t=1.0", f"fault.nan_s={seconds}"], overlays=("exp1",),
+                engine=engine)
     _completed(run)
     ticks = round(seconds / 0.01)
     assert run.faults["statuses"]["bad_sensors"] == ticks
@@ -229,23 +238,25 @@ def test_nan_sensor_samples_hold_the_previous_command(seconds):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("t", [1.0, 1.5])
-def test_an_infeasible_qp_falls_back_and_the_graph_slows_to_qs(t):
+@engines
+def test_an_infeasible_qp_falls_back_and_the_graph_slows_to_qs(t, engine):
     run = _walk([f"fault.qp_t={t}", "fault.qp_s=0.2", "fault.qp_kind=infeasible"],
-                overlays=("exp1",))
+                overlays=("exp1",), engine=engine)
     _completed(run)
     c = run.faults["controller"]
     assert c["qp_failures"] == 20 and c["qp_failure_onsets"] == 1
     assert c["last_qp_failure"] == "infeasible"
     assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
         ("DS", "QS", "solver")]
-    clean = _walk([], overlays=("exp1",))
+    clean = _walk([], overlays=("exp1",), engine=engine)
     assert run.duration_s > clean.duration_s + 0.5  # slower: QS
 
 
 @pytest.mark.slow
-def test_a_capped_qp_falls_back_and_the_walk_completes():
+@engines
+def test_a_capped_qp_falls_back_and_the_walk_completes(engine):
     run = _walk(["fault.qp_t=0.6", "fault.qp_s=0.5", "fault.qp_kind=max_iterations",
-                 "fault.qp_max_iterations=1"], overlays=("exp1",))
+                 "fault.qp_max_iterations=1"], overlays=("exp1",), engine=engine)
     _completed(run)
     c = run.faults["controller"]
     assert c["qp_failures"] > 0 and c["last_qp_failure"] == "max_iterations"
@@ -253,10 +264,11 @@ def test_a_capped_qp_falls_back_and_the_walk_completes():
 
 
 @pytest.mark.slow
-def test_tick_overruns_in_the_realtime_thread_are_ridden_out():
+@engines
+def test_tick_overruns_in_the_realtime_thread_are_ridden_out(engine):
     run = _walk(["fault.overrun_t=1.0", "fault.overrun_extra_s=0.005", "fault.overrun_ticks=10",
                  ORACLE],  # --realtime runs against the plant's state
-                policy="ds", overlays=("exp1",), realtime=True)
+                policy="ds", overlays=("exp1",), realtime=True, engine=engine)
     _completed(run)
     assert run.faults["injected_overruns"] == 10
     assert run.realtime["overruns"] >= 10

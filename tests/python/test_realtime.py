@@ -156,8 +156,9 @@ def _assert_paced_by_the_wall_clock(rt):
     assert rt["overruns"] <= rt["ticks"]
 
 
-def test_realtime_walk_on_the_hands_plant_succeeds_at_the_set_rate(tmp_path):
-    config, run, calls = _realtime_walk("hands", "ds")  # exp1's DS walk: 2.1 s + 0.3 s settle
+@pytest.mark.parametrize("plant", ["hands", "mujoco"])
+def test_realtime_walk_on_the_hands_plant_succeeds_at_the_set_rate(tmp_path, plant):
+    config, run, calls = _realtime_walk(plant, "ds")  # exp1's DS walk: 2.1 s + 0.3 s settle
     assert run.success, run.failure
     assert [(s.mode, s.pivot) for s in run.steps] == [("DS", "right"), ("DS", "left")]
     for step in run.steps:
@@ -169,14 +170,15 @@ def test_realtime_walk_on_the_hands_plant_succeeds_at_the_set_rate(tmp_path):
     assert rt["wall_s"] >= 2.4
     assert rt["notes"] == []
     assert calls and all(total >= t for t, total in calls)
-    doc = read_result(write_result(tmp_path, "exp1", "hands", config, [run]))
+    doc = read_result(write_result(tmp_path, "exp1", plant, config, [run]))
     assert doc["runs"][0]["realtime"]["ticks"] == rt["ticks"]
 
 
-def test_realtime_walk_on_the_sda5f_plant_succeeds():
+@pytest.mark.parametrize("plant", ["sda5f", "mujoco-sda5f"])
+def test_realtime_walk_on_the_sda5f_plant_succeeds(plant):
     # exp1's DS walk on the robot (2.1 s + 0.3 s). It needs the thread's answer to each period's
     # sensors: a command one plant period old slips the support foot 5.2 mm (docs/realtime.md).
-    _, run, _ = _realtime_walk("sda5f", "ds")
+    _, run, _ = _realtime_walk(plant, "ds")
     assert run.success, run.failure
     assert [(s.mode, s.pivot) for s in run.steps] == [("DS", "right"), ("DS", "left")]
     for step in run.steps:
@@ -184,12 +186,13 @@ def test_realtime_walk_on_the_sda5f_plant_succeeds():
     _assert_paced_by_the_wall_clock(run.realtime)
 
 
-def test_realtime_walk_applies_the_weight_schedule_through_the_thread():
+@pytest.mark.parametrize("plant", ["hands", "mujoco"])
+def test_realtime_walk_applies_the_weight_schedule_through_the_thread(plant):
     """The paper's simulation: the weights change at step 1 (QS, then DS) while the thread runs;
     the causes come from the thread's own walker, read after it stopped."""
     config = load_config(overrides=["walk.steps=2", "sensing.enabled=false"],
                          overlays=OVERLAYS["sim"])
-    run = run_walk(config, "hands", "sim", "graph", realtime=True)
+    run = run_walk(config, plant, "sim", "graph", realtime=True)
     assert run.success, run.failure
     assert [s.mode for s in run.steps] == ["QS", "DS"]
     assert [(m.from_mode, m.to_mode, m.cause) for m in run.mode_switches] == [
