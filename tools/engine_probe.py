@@ -14,6 +14,11 @@ against MuJoCo `mujoco`). Each prints what the docs quote.
         above the table, where it is against its first sample on the table, whether measure()
         has it on the table, and the reference Euler angles
 
+    python tools/engine_probe.py pivot-contact PLANT POLICY [KEY=VALUE ...]
+        exp1's walk (walk.policy = POLICY, sim.seed 0) on PLANT: of the control periods in which
+        the box is tilted (a bottom vertex 5 mm up), in how many the lowest bottom vertex, the
+        pivot, has no contact with the table at the period's end
+
     python tools/engine_probe.py servo [KEY=VALUE ...]
         the mujoco-sda5f robot at its grasp, the left wrist roll (joint 7) told 5 rad/s: its
         velocity after 10, 30, 60 ms; and exp1's DS walk: as configured, and without the
@@ -98,6 +103,42 @@ def landing(plant_name: str, vertex: int, overlay: str, policy: str, t_min: floa
         print(f"{t:5.2f} s  height {(v[2] - table) * 1e3:6.2f} mm  along the table "
               f"({(v[0] - anchor[0]) * 1e3:6.2f}, {(v[1] - anchor[1]) * 1e3:6.2f}) mm  "
               f"on the table {int(on)}  node {node}  reference {np.round(ref, 2)} deg")
+
+
+def pivot_contact(plant_name: str, policy: str, overrides: list) -> None:
+    from pivotcpp.config import load_config
+    from pivotcpp.experiments import measure
+    from pivotcpp.experiments.driver import run_walk
+    from pivotcpp.sim.plant import plant_overlays
+
+    tilted, off, depth = 0, 0, []
+    add = measure.Series.add
+
+    def recording(self, t, truth, command, sensors):
+        nonlocal tilted, off
+        heights = np.asarray(truth["box_vertices"])[:4, 2]
+        if heights.max() - heights.min() > 0.005:
+            tilted += 1
+            pivot = int(np.argmin(heights))
+            if truth["vertex_on_table"][pivot]:
+                depth.append(table - heights[pivot])
+            else:
+                off += 1
+        return add(self, t, truth, command, sensors)
+
+    cfg = load_config(None, [f"walk.policy={policy}", *overrides],
+                      overlays=("exp1",) + plant_overlays(plant_name))
+    table = cfg["table.height"]
+    measure.Series.add = recording
+    try:
+        record = run_walk(cfg, plant_name, "probe", policy)
+    finally:
+        measure.Series.add = add
+    depth_um = 1e6 * np.array(depth or [0.0])
+    print(f"{plant_name}, {policy}: success {record.success}; the pivot without a contact in "
+          f"{off} of {tilted} tilted periods ({100 * off / max(tilted, 1):.1f} %); in contact "
+          f"it sits {np.percentile(depth_um, 5):.1f}-{np.percentile(depth_um, 95):.1f} um into "
+          f"the table (5th-95th percentile)")
 
 
 def servo(overrides: dict) -> None:
@@ -189,13 +230,16 @@ def _pairs(args) -> dict:
 
 
 def main(argv) -> int:
-    if not argv or argv[0] not in ("coulomb", "grip", "landing", "servo", "step-cost"):
+    if not argv or argv[0] not in ("coulomb", "grip", "landing", "pivot-contact", "servo",
+                                   "step-cost"):
         print(__doc__)
         return 2
     if argv[0] == "coulomb":
         coulomb(_pairs(argv[1:]))
     elif argv[0] == "step-cost":
         step_cost(_pairs(argv[1:]))
+    elif argv[0] == "pivot-contact":
+        pivot_contact(argv[1], argv[2], argv[3:])
     elif argv[0] == "servo":
         servo(_pairs(argv[1:]))
     elif argv[0] == "grip":
