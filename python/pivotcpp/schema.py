@@ -200,6 +200,10 @@ SCHEMA: dict[str, Key] = {
     "camera.elevation": Key("float", "height of the cameras above the table top", "m"),
     "camera.target_height": Key("float", "height of the cameras' look-at point (above the box's "
                                 "start) over the table top", "m"),
+    "camera.render_window": Key("bool", "render each camera only in the window that can show "
+                                "the box (its outline + pivotcpp.sim.camera.WINDOW_MARGIN_PX, "
+                                "the pixels a full render gives there), the rest flat grey; "
+                                "false: the whole image"),
     "mpc.horizon": Key("int", "prediction steps n_p", ge=1, le=200),
     "mpc.period_s": Key("float", "prediction period T", "s", gt=0.0, le=1.0),
     "mpc.alpha": Key("float", "weight of the state error (the paper's alpha)", gt=0.0),

@@ -16,6 +16,7 @@ import math
 import platform
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -51,12 +52,34 @@ def quaternion_angle_deg(a, b) -> float:
 def walk_frames(frames: int = 60, every: int = 8, steps: int = 2, settings=None, progress=None,
                 plant_name: str = "hands"):
     """Yields (time, images, truth) for up to ``frames`` frame sets of a walk in plant
-    ``plant_name`` (its renderer draws them), one every ``every`` control ticks; truth is
-    ``plant.measure()``. Ends early when the walk is done."""
+    ``plant_name`` (its renderer draws them, the whole image), one every ``every`` control
+    ticks; truth is ``plant.measure()``. Ends early when the walk is done."""
+    for frame in walk_frame_pairs(frames, every, steps, progress, plant_name, windowed=False):
+        yield frame.t, frame.full, frame.truth
+
+
+@dataclass
+class FramePair:
+    """One frame set rendered both ways at the same instant: the whole images and the box's
+    windows alone (``camera.render_window``), with the wall time each took."""
+    t: float
+    full: list
+    truth: dict
+    windowed: list | None
+    full_s: float
+    windowed_s: float
+
+
+def walk_frame_pairs(frames: int = 60, every: int = 8, steps: int = 2, progress=None,
+                     plant_name: str = "hands", windowed: bool = True):
+    """Yields a FramePair for up to ``frames`` frame sets of a walk in plant ``plant_name``
+    (lockstep C++ controller, the qs policy steered by the plant's state), one every ``every``
+    control ticks; ``windowed``: each set also rendered through ``plant.render_cameras()`` with
+    ``camera.render_window`` on (the run's path). Ends early when the walk is done."""
     from ..settings import controller_settings
     from ..sim.plant import make_plant  # the frames are rendered by a plant's engine
 
-    cfg = load_config(None, BENCH_CONFIG)
+    cfg = load_config(None, BENCH_CONFIG + ("camera.render_window=true",))
     with make_plant(plant_name, cfg) as plant:
         s = plant.reset()
         ctrl = runtime.Controller(controller_settings(cfg, "qs"))
@@ -65,8 +88,14 @@ def walk_frames(frames: int = 60, every: int = 8, steps: int = 2, settings=None,
         tick = produced = 0
         while produced < frames:
             if tick % every == 0:
-                images = [plant.render(WIDTH, HEIGHT, n) for n in names]
-                yield float(s["t"]), images, plant.measure()
+                t0 = time.perf_counter()
+                full = [plant.render(WIDTH, HEIGHT, n) for n in names]
+                t1 = time.perf_counter()
+                images = plant.render_cameras() if windowed else None
+                t2 = time.perf_counter()
+                yield FramePair(float(s["t"]), full, plant.measure(),
+                                None if images is None else [images[n] for n in names],
+                                t1 - t0, t2 - t1)
                 produced += 1
                 if progress is not None:
                     progress(produced, frames)
@@ -99,18 +128,26 @@ def run(frames: int = 60, every: int = 8, decimate: float | None = None, progres
     settings = vision.estimator_settings(decimate=decimate)
     estimator = vision.BoxPoseEstimator(vision.layout_from_face_tags(tags),
                                         list(cameras.values()), settings)
+    windowed_estimator = vision.BoxPoseEstimator(vision.layout_from_face_tags(tags),
+                                                 list(cameras.values()), settings)
     euler_err, angle_err, pos_err, detect_ms, total_ms, tags_used = [], [], [], [], [], []
-    truth_euler = []
+    truth_euler, render_full_ms, render_window_ms, window_total_ms = [], [], [], []
+    window_angle, window_pos, window_tags_differ = [], [], 0
     invalid = 0
-    render_s = 0.0
-    t_render = time.perf_counter()
-    for t, images, truth in walk_frames(frames, every, progress=progress,
-                                        plant_name=plant_name):
-        render_s += time.perf_counter() - t_render
+    for frame in walk_frame_pairs(frames, every, progress=progress, plant_name=plant_name):
+        t, images, truth = frame.t, frame.full, frame.truth
+        render_full_ms.append(1e3 * frame.full_s)
+        render_window_ms.append(1e3 * frame.windowed_s)
         truth_euler.append(np.degrees(truth["box_euler"]))
         e = estimator.estimate(images, t)
+        w = windowed_estimator.estimate(frame.windowed, t)
         detect_ms.append(1e3 * e.detect_time_s / len(images))
         total_ms.append(1e3 * e.total_time_s)
+        window_total_ms.append(1e3 * w.total_time_s)
+        window_tags_differ += (e.valid != w.valid or e.tags_used != w.tags_used)
+        if e.valid and w.valid:
+            window_angle.append(quaternion_angle_deg(e.quaternion, w.quaternion))
+            window_pos.append(1e3 * float(np.linalg.norm(e.position - w.position)))
         if not e.valid:
             invalid += 1
         else:
@@ -118,7 +155,6 @@ def run(frames: int = 60, every: int = 8, decimate: float | None = None, progres
             angle_err.append(quaternion_angle_deg(e.quaternion, truth["box_quaternion"]))
             pos_err.append(1e3 * float(np.linalg.norm(e.position - truth["box_position"])))
             tags_used.append(e.tags_used)
-        t_render = time.perf_counter()
     n = len(detect_ms)
     return {
         "benchmark": "bench vision", "machine": platform.node(),
@@ -132,7 +168,16 @@ def run(frames: int = 60, every: int = 8, decimate: float | None = None, progres
         "position_error_mm": _stats(pos_err),
         "detect_ms": _stats(detect_ms),
         "estimate_ms": _stats(total_ms),
-        "render_ms_per_image": 1e3 * render_s / max(1, n * len(cameras)),
+        "render_ms_per_image": float(np.mean(render_full_ms)) / len(cameras) if n else 0.0,
+        # A frame set (three cameras) rendered whole and in the box's windows alone, and the
+        # whole run path per set (windowed render + estimate); the windowed estimate against
+        # the whole images' one.
+        "render_full_ms_per_set": _stats(render_full_ms),
+        "render_window_ms_per_set": _stats(render_window_ms),
+        "frame_set_window_ms": _stats(np.add(render_window_ms, window_total_ms)),
+        "window_vs_full": {"rotation_deg": _stats(window_angle),
+                           "position_mm": _stats(window_pos),
+                           "frame_sets_with_other_tags": int(window_tags_differ)},
         "tags_used_mean": float(np.mean(tags_used)) if tags_used else 0.0,
         "invalid_frames": invalid,
         # How much the walk moved the box: the range of the true roll, pitch, yaw (deg).
@@ -147,7 +192,16 @@ def markdown_table(doc: dict) -> str:
             ("rotation angle error, deg", doc["rotation_error_deg"], "{:.3f}"),
             ("position error, mm", doc["position_error_mm"], "{:.2f}"),
             ("detection per 640×480 image, ms", doc["detect_ms"], "{:.2f}"),
-            ("estimate per frame set (3 images), ms", doc["estimate_ms"], "{:.2f}")]
+            ("estimate per frame set (3 images), ms", doc["estimate_ms"], "{:.2f}"),
+            ("rendering a frame set, whole images, ms", doc["render_full_ms_per_set"], "{:.1f}"),
+            ("rendering a frame set, the box's windows (camera.render_window), ms",
+             doc["render_window_ms_per_set"], "{:.1f}"),
+            ("a frame set as a run takes it (windows rendered + estimate), ms",
+             doc["frame_set_window_ms"], "{:.1f}"),
+            ("windowed estimate against the whole images' estimate: rotation, deg",
+             doc["window_vs_full"]["rotation_deg"], "{:.5f}"),
+            ("windowed estimate against the whole images' estimate: position, mm",
+             doc["window_vs_full"]["position_mm"], "{:.5f}")]
     lines = ["| quantity | p50 | p99 | max |", "|---|---|---|---|"]
     for name, s, fmt in rows:
         lines.append(f"| {name} | {fmt.format(s['p50'])} | {fmt.format(s['p99'])} "
@@ -158,7 +212,9 @@ def markdown_table(doc: dict) -> str:
                  f"{st['plant']} plant, one "
                  f"every {st['every_ticks']} ticks; decimate {st['decimate']:g}, "
                  f"{doc['invalid_frames']} invalid; {doc['tags_used_mean']:.1f} tags per set; "
-                 f"rendering {doc['render_ms_per_image']:.0f} ms per image.")
+                 f"rendering {doc['render_ms_per_image']:.0f} ms per whole image; "
+                 f"{doc['window_vs_full']['frame_sets_with_other_tags']} frame sets where the "
+                 f"windowed images gave other tags than the whole ones.")
     return "\n".join(lines)
 
 

@@ -12,6 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+# Rendering only the box (camera.render_window): the window is the box's projected outline grown
+# by this margin, in whole pixels; the pixels outside it are this flat grey. The tags lie on the
+# box's faces, so every pixel the detector reads is inside the outline, and whatever hides a tag
+# (a hand, a bottle) is in front of the box, so inside it too.
+WINDOW_MARGIN_PX = 8
+WINDOW_FILL = 128
+
 
 @dataclass(frozen=True)
 class Camera:
@@ -28,6 +35,36 @@ class Camera:
     def projection_matrix(self, width: int, height: int) -> list:
         return list(p.computeProjectionMatrixFOV(self.fov_deg, width / height, self.near,
                                                  self.far))
+
+    def window_projection_matrix(self, width: int, height: int, window) -> list:
+        """The projection of ``window`` = (column, row, w, h) of the ``width`` × ``height``
+        image alone (an off-axis frustum): a w × h render with it has the full render's pixels
+        (column + j, row + i) at (j, i)."""
+        c0, r0, w, h = window
+        top = self.near * np.tan(np.radians(self.fov_deg) / 2)
+        right = top * width / height
+        return list(p.computeProjectionMatrix(
+            -right + 2 * right * c0 / width, -right + 2 * right * (c0 + w) / width,
+            top - 2 * top * (r0 + h) / height, top - 2 * top * r0 / height, self.near, self.far))
+
+    def window(self, points_world, width: int, height: int,
+               margin: int = WINDOW_MARGIN_PX) -> tuple | None:
+        """(column, row, w, h): the whole pixels of a ``width`` × ``height`` image within
+        ``margin`` of the projection of ``points_world`` (N × 3, e.g. the box's 8 corners),
+        clipped to the image; the whole image if a point is not in front of the camera; None if
+        the points are out of view."""
+        pts = np.atleast_2d(np.asarray(points_world, float))
+        depth = (self.world_to_opencv() @ np.c_[pts, np.ones(len(pts))].T)[2]
+        if (depth <= self.near).any():
+            return (0, 0, int(width), int(height))
+        uv = self.project(pts, width, height)
+        lo = np.floor(uv.min(axis=0) + 0.5 - margin).astype(int)  # pixel k covers [k-½, k+½)
+        hi = np.floor(uv.max(axis=0) + 0.5 + margin).astype(int) + 1
+        c0, r0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+        c1, r1 = min(int(hi[0]), int(width)), min(int(hi[1]), int(height))
+        if c1 <= c0 or r1 <= r0:
+            return None
+        return (c0, r0, c1 - c0, r1 - r0)
 
     def world_to_opencv(self) -> np.ndarray:
         """4×4 transform from world to the OpenCV camera frame."""

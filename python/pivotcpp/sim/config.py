@@ -121,6 +121,7 @@ class PlantConfig:
     camera_side_offset: tuple
     camera_elevation: float
     camera_target_height: float
+    camera_render_window: bool
     # sim.*
     sim_dt: float
     sim_control_period_s: float

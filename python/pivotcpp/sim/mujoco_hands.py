@@ -31,7 +31,7 @@ import numpy as np
 
 from . import disturbances as disturbance_kinds
 from .bullet_plant import HANDS, hand_contact_body
-from .camera import Camera
+from .camera import WINDOW_FILL, Camera
 from .config import PlantConfig, PlantConfigError, resolve_config
 from .hands import ball_wrench, commanded_rates, parse_hand_commands
 from .mujoco_world import (
@@ -49,7 +49,7 @@ from .plant import ClosingPlant
 from .rotation import (
     quat_to_matrix,
 )
-from .world import _TIME_EPS_S, _pixels, box_truth, push_entry
+from .world import _TIME_EPS_S, _pixels, blank_image, box_corners, box_truth, push_entry
 
 __all__ = ["MujocoCamera", "MujocoHandsPlant", "coulomb_slide", "mjcf"]
 
@@ -387,7 +387,7 @@ class MujocoHandsPlant(ClosingPlant):
     def camera_extrinsics(self, camera: str | None = None) -> np.ndarray:
         return self._views[self._camera_name(camera)].world_to_opencv()
 
-    def _image(self, width, height, camera, segmentation=False) -> np.ndarray:
+    def _image(self, width, height, camera, segmentation=False, window=None) -> np.ndarray:
         self._require_built()
         width = self.config.camera_width if width is None else _pixels("width", width)
         height = self.config.camera_height if height is None else _pixels("height", height)
@@ -414,6 +414,9 @@ class MujocoHandsPlant(ClosingPlant):
         if segmentation:
             renderer.enable_segmentation_rendering()
         renderer.update_scene(self.data, camera=self._camera_name(camera))
+        if (window is not None and not segmentation
+                and tuple(window) != (0, 0, width, height)):
+            return _render_window(renderer, window, width, height)
         image = renderer.render().copy()
         if segmentation:
             renderer.disable_segmentation_rendering()
@@ -436,7 +439,15 @@ class MujocoHandsPlant(ClosingPlant):
 
     def render_cameras(self) -> dict:
         """{name: (H, W, 3) uint8} from the three cameras, of the state now."""
-        images = {name: self._image(None, None, name) for name in self._views}
+        images = {}
+        for name, view in self._views.items():
+            if not self.config.camera_render_window:
+                images[name] = self._image(None, None, name)
+                continue
+            window = view.window(box_corners(self.box_state(), self.config),
+                                 self.config.camera_width, self.config.camera_height)
+            images[name] = (blank_image(self.config) if window is None
+                            else self._image(None, None, name, window=window))
         self._next_frame = int(math.floor(self._t * self.config.camera_rate_hz
                                           + _TIME_EPS_S)) + 1
         self.last_frame_t = self._t
@@ -448,3 +459,30 @@ class MujocoHandsPlant(ClosingPlant):
             raise RuntimeError("the plant is closed")
         if self.model is None:
             raise RuntimeError("call reset() before step()/measure()/render()")
+
+
+def _render_window(renderer, window, width: int, height: int) -> np.ndarray:
+    """The ``width`` × ``height`` image of the scene ``renderer`` was last updated with,
+    rendered only in ``window`` = (column, row, w, h) and WINDOW_FILL grey elsewhere: the
+    scene's camera frustum narrowed to the window (MuJoCo's pixel (i, j) covers [j, j + 1) ×
+    [i, i + 1) of the frustum's extent, so the window's pixels are the full render's), drawn
+    into the window's corner of the offscreen buffer. mujoco.Renderer renders its whole buffer
+    only, so this uses its context (``_gl_context``, ``_mjr_context``) with MuJoCo's own calls;
+    tests/python/test_vision_window.py checks the pixels against a full render."""
+    c0, r0, w, h = window
+    for cam in renderer.scene.camera:  # the two eyes of the stereo pair: both the same here
+        top, near_half = cam.frustum_top, cam.frustum_top * width / height
+        left = -near_half + 2 * near_half * c0 / width
+        right = -near_half + 2 * near_half * (c0 + w) / width
+        cam.frustum_center, cam.frustum_width = (left + right) / 2, (right - left) / 2
+        cam.frustum_top = top - 2 * top * r0 / height
+        cam.frustum_bottom = top - 2 * top * (r0 + h) / height
+    rect = mujoco.MjrRect(0, 0, w, h)
+    if renderer._gl_context is not None:
+        renderer._gl_context.make_current()
+    mujoco.mjr_render(rect, renderer.scene, renderer._mjr_context)
+    pixels = np.empty((h, w, 3), np.uint8)
+    mujoco.mjr_readPixels(pixels, None, rect, renderer._mjr_context)
+    image = np.full((height, width, 3), WINDOW_FILL, np.uint8)
+    image[r0:r0 + h, c0:c0 + w] = pixels[::-1]  # OpenGL's rows run bottom up
+    return image

@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as p
 
 from .. import tags
-from .camera import Camera, camera_views
+from .camera import WINDOW_FILL, Camera, camera_views
 from .config import PlantConfig
 from .rotation import euler_from_matrix, quat_from_euler, quat_to_matrix
 
@@ -52,7 +52,7 @@ def box_truth(t: float, state, contacts, config: PlantConfig) -> dict:
     the engine's box-table ``contacts``), and its tilt."""
     pos, quat, lin, ang = state
     R = quat_to_matrix(quat)
-    vertices = pos + box_vertices_body(config.box_size) @ R.T
+    vertices = box_corners(state, config)
     on_table, positions, normal_forces, other = table_vertices(vertices, contacts, config)
     tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
     return {"t": t, "box_position": pos, "box_quaternion": quat,
@@ -63,6 +63,17 @@ def box_truth(t: float, state, contacts, config: PlantConfig) -> dict:
             "table_contact_positions": positions,
             "table_contact_normal_force": normal_forces,
             "table_contact_other_points": other, "tilt_deg": tilt}
+
+
+def box_corners(state, config: PlantConfig) -> np.ndarray:
+    """The box's 8 corners (world, 8 × 3) from its ``state`` as box_state() gives it."""
+    pos, quat = state[0], state[1]
+    return np.asarray(pos, float) + box_vertices_body(config.box_size) @ quat_to_matrix(quat).T
+
+
+def blank_image(config: PlantConfig) -> np.ndarray:
+    """A camera image with nothing rendered (the box out of view): WINDOW_FILL grey."""
+    return np.full((config.camera_height, config.camera_width, 3), WINDOW_FILL, np.uint8)
 
 
 def table_vertices(vertices, contacts, config: PlantConfig) -> tuple:
@@ -340,16 +351,36 @@ class BulletWorld:
             raise ValueError(f"unknown camera {camera!r}; known: {sorted(views)}")
         return views[camera]
 
-    def camera_image(self, width, height, camera):
-        """(RGBA (H, W, 4) uint8, segmentation (H, W)) from TinyRenderer (deterministic)."""
+    def camera_image(self, width, height, camera, window=None):
+        """(RGBA (H, W, 4) uint8, segmentation (H, W)) from TinyRenderer (deterministic).
+        ``window`` = (column, row, w, h): only those pixels are rendered (the full render's
+        pixels there), the rest WINDOW_FILL grey (segmentation −1); None: the whole image."""
         width = self.config.camera_width if width is None else _pixels("width", width)
         height = self.config.camera_height if height is None else _pixels("height", height)
         camera = self.camera(camera)
+        if window is None or tuple(window) == (0, 0, width, height):
+            _, _, rgba, _, seg = p.getCameraImage(
+                width, height, camera.view_matrix(), camera.projection_matrix(width, height),
+                renderer=p.ER_TINY_RENDERER, physicsClientId=self.client)
+            return (np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4),
+                    np.asarray(seg).reshape(height, width))
+        c0, r0, w, h = window
         _, _, rgba, _, seg = p.getCameraImage(
-            width, height, camera.view_matrix(), camera.projection_matrix(width, height),
+            w, h, camera.view_matrix(), camera.window_projection_matrix(width, height, window),
             renderer=p.ER_TINY_RENDERER, physicsClientId=self.client)
-        return (np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4),
-                np.asarray(seg).reshape(height, width))
+        image = np.full((height, width, 4), WINDOW_FILL, np.uint8)
+        image[..., 3] = 255
+        image[r0:r0 + h, c0:c0 + w] = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)
+        mask = np.full((height, width), -1, dtype=np.asarray(seg).dtype)
+        mask[r0:r0 + h, c0:c0 + w] = np.asarray(seg).reshape(h, w)
+        return image, mask
+
+    def box_window(self, camera, width=None, height=None):
+        """The pixels of ``camera`` (a Camera) that can show the box now: Camera.window of its
+        8 corners (None: none of it is in view)."""
+        width = self.config.camera_width if width is None else width
+        height = self.config.camera_height if height is None else height
+        return camera.window(box_corners(self.box_state(), self.config), width, height)
 
     def frames_due(self, t: float) -> bool:
         """Whether a camera frame is due at plant time ``t``: frames are due at
@@ -360,8 +391,13 @@ class BulletWorld:
         """{name: (H, W, 3) uint8} from the three cameras at ``camera.width`` × ``height``, of
         the state at plant time ``t`` (now); every frame due so far is served (frames missed
         between two calls are skipped, not queued)."""
-        images = {name: self.camera_image(None, None, cam)[0][:, :, :3].copy()
-                  for name, cam in self.camera_views().items()}
+        images = {}
+        for name, cam in self.camera_views().items():
+            window = self.box_window(cam) if self.config.camera_render_window else None
+            if self.config.camera_render_window and window is None:
+                images[name] = blank_image(self.config)
+            else:
+                images[name] = self.camera_image(None, None, cam, window)[0][:, :, :3].copy()
         self._next_frame = int(math.floor(t * self.config.camera_rate_hz + _TIME_EPS_S)) + 1
         self.last_frame_t = t
         return images
