@@ -267,11 +267,6 @@ def _run(args) -> int:
     if args.workers > 1 and (args.video is not None or args.realtime or args.gui):
         raise UsageError("--workers > 1 walks in worker processes: run --video, --realtime or "
                          "--gui with --workers 1")
-    if args.realtime and config["sensing.enabled"]:
-        raise UsageError(f"--realtime with the cameras (sensing.enabled, the default) is not "
-                         f"supported yet: add --oracle to run {args.scenario} against the "
-                         f"plant's state, or run without --realtime (the real-time factor is "
-                         f"in result.json)")
     _import_pybullet_quietly()
     from .experiments.faults import check_fault_config
     from .sim.config import PlantConfig, PlantConfigError

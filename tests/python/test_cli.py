@@ -80,7 +80,6 @@ def test_bench_plant_times_both_engines(tmp_path):
         (["bench"], "KIND"),
         ([], "COMMAND"),
         (["bench", "mpc", "--ticks", "2", "--json", "/no/such/dir/x.json"], "does not exist"),
-        (["run", "exp3", "--realtime"], "sensing.enabled"),
         (["bench", "tick", "--repeats", "0"], "--repeats"),
         (["bench", "vision", "--frames", "0"], "--frames"),
         (["bench", "plant", "--plants", "hands,ode"], "--plants"),

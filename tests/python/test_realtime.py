@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import time
 
+import numpy as np
 import pytest
 
 from fake_records import fake_record
@@ -130,7 +131,7 @@ def test_bench_loop_writes_json(tmp_path, capsys):
 # ---- pivotcpp run --realtime -------------------------------------------------------------
 
 def _realtime_walk(plant, policy, *overrides):
-    # --realtime runs against the plant's state (--oracle): the cameras are lockstep only.
+    # against the plant's state (--oracle): the thread's pace without the cameras' cost
     config = load_config(overrides=["sensing.enabled=false", *overrides],
                          overlays=OVERLAYS["exp1"] + plant_overlays(plant))
     calls = []
@@ -172,6 +173,26 @@ def test_realtime_walk_on_the_hands_plant_succeeds_at_the_set_rate(tmp_path, pla
     assert calls and all(total >= t for t, total in calls)
     doc = read_result(write_result(tmp_path, "exp1", plant, config, [run]))
     assert doc["runs"][0]["realtime"]["ticks"] == rt["ticks"]
+
+
+@pytest.mark.parametrize("plant", ["hands", "mujoco"])
+def test_realtime_walk_with_the_cameras_succeeds_on_their_estimate(plant):
+    # exp1's DS walk with sensing (the default): each frame is rendered and estimated in the
+    # driver when due, its estimate delivered after the latency, as in lockstep.
+    config = load_config(overrides=[], overlays=OVERLAYS["exp1"] + plant_overlays(plant))
+    assert config["sensing.enabled"]
+    run = run_walk(config, plant, "ds", "ds", realtime=True)
+    assert run.success, run.failure
+    assert [(s.mode, s.pivot) for s in run.steps] == [("DS", "right"), ("DS", "left")]
+    rt, sensing = run.realtime, run.sensing
+    _assert_paced_by_the_wall_clock(rt)
+    # one frame set at every frame time of the walk (k / camera.rate_hz, k = 0 ... ), each
+    # estimated from its tags
+    frame_times = int(np.floor(rt["sim_s"] * config["camera.rate_hz"] + 1e-9)) + 1
+    assert sensing["frames"] == pytest.approx(frame_times, abs=1)
+    assert sensing["invalid_frames"] == 0
+    assert sensing["wall_s"] == pytest.approx(rt["wall_s"], rel=0.01)
+    assert sensing["real_time_factor"] == pytest.approx(rt["real_time_factor"], rel=0.01)
 
 
 @pytest.mark.parametrize("plant", ["sda5f", "mujoco-sda5f"])

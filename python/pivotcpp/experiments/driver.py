@@ -78,11 +78,6 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
     """Walks the box once in the plant under the C++ controller and measures the outcome:
     lockstep, or (realtime) against the controller's real-time thread (run_walk_realtime)."""
     if realtime:
-        if config["sensing.enabled"]:
-            raise ValueError("--realtime with the cameras (sensing.enabled, the default) is not "
-                             "supported yet: set sensing.enabled = false (pivotcpp run "
-                             "--oracle) or run in lockstep (the real-time factor is in "
-                             "result.json)")
         return run_walk_realtime(config, plant_name, name, policy, progress, video)
     check_fault_config(config, realtime=False)
     with make_plant(plant_name, config) as plant:
@@ -119,12 +114,16 @@ def run_walk(config: Mapping, plant_name: str, name: str, policy: str, progress=
         record = walk.measure(walker, ctrl.faults, feed)
     if feed is not None:
         record.euler_est_deg = np.degrees(np.asarray(euler_est))
-        record.sensing = {"frames": feed.frames, "invalid_frames": feed.invalid,
-                          "estimate_ms_p50": float(np.percentile(feed.detect_s, 50) * 1e3),
-                          "estimate_ms_p99": float(np.percentile(feed.detect_s, 99) * 1e3),
-                          "wall_s": wall,
-                          "real_time_factor": float(walk.recorder.series.t[-1]) / wall}
+        record.sensing = _sensing_record(feed, wall, float(walk.recorder.series.t[-1]))
     return record
+
+
+def _sensing_record(feed, wall_s: float, sim_s: float) -> dict:
+    """RunRecord.sensing: the camera frames, their estimates' cost and the walk's pace."""
+    return {"frames": feed.frames, "invalid_frames": feed.invalid,
+            "estimate_ms_p50": float(np.percentile(feed.detect_s, 50) * 1e3),
+            "estimate_ms_p99": float(np.percentile(feed.detect_s, 99) * 1e3),
+            "wall_s": wall_s, "real_time_factor": sim_s / wall_s if wall_s > 0 else 0.0}
 
 
 def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, progress=None,
@@ -141,11 +140,25 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
     and the next one starts at once (no catch-up burst). graph.schedule's weights go to the
     thread through its weights mailbox when the commands report the step reached. After the
     thread has stopped, the record reads its controller's walker (steps, mode switches, causes).
-    RunRecord.realtime holds the timing."""
+    RunRecord.realtime holds the timing.
+
+    With the cameras (``sensing.enabled``), each period renders and estimates in the driver
+    when a frame is due (SensingFeed, as in lockstep: the same latency model, in plant time)
+    before its sensors go to the thread; that work is part of the period's, so a frame set
+    that costs more than a period makes it late. RunRecord.sensing holds the frames' cost."""
     check_fault_config(config, realtime=True)
     with make_plant(plant_name, config) as plant:
         walk = _Walk(config, plant, name, policy, video)
         channel, sensors, t0 = walk.channel, walk.sensors, walk.t0
+        feed = None
+        if config["sensing.enabled"]:
+            feed = SensingFeed(plant, config, channel)
+            feed.capture(t0, immediate=True)
+        seen = channel.sensors if channel.enabled else (lambda s: s)
+
+        def given(plant_sensors):
+            """What the thread is given: the channel's faults and noise, then the cameras."""
+            return feed.sensors(seen(plant_sensors)) if feed is not None else seen(plant_sensors)
         loop = settings.loop_settings(config)
         walk.settings.period_s = loop.period_s  # the impedance integrates over the thread's
         period = float(config["sim.control_period_s"])
@@ -157,7 +170,8 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
         periods = late = stale = 0
         work = []
         thread_start = time.monotonic()
-        with RealtimeController(walk.settings, loop, sensors=sensors, target=walk.target) as rt:
+        with RealtimeController(walk.settings, loop, sensors=given(sensors),
+                                target=walk.target) as rt:
             t_wall0 = deadline = time.monotonic()
             while True:
                 begun = time.monotonic()
@@ -165,9 +179,9 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
                 sensors["sequence"] = periods + 1
                 if channel.enabled:
                     channel.loop(float(sensors["t"]), rt)
-                    rt.write_sensors(channel.sensors(sensors))
-                else:
-                    rt.write_sensors(sensors)
+                if feed is not None:
+                    feed.capture(float(sensors["t"]))
+                rt.write_sensors(given(sensors))
                 command, answered = _answer(rt, periods + 1, loop.period_s)
                 stale += not answered
                 walk.apply_schedule(int(command["steps_started"]), rt.set_cost_weights)
@@ -209,6 +223,8 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
         "cycle_max_s": float(stats["max_cycle_s"]),
         "realtime_priority": bool(stats["realtime_priority"]), "os_note": str(stats["os_note"]),
         "notes": []}
+    if feed is not None:
+        record.sensing = _sensing_record(feed, wall, sim_s)
     return record
 
 
