@@ -314,3 +314,42 @@ def test_the_hands_hold_a_box_pushed_sideways_into_a_held_face(kp_normal):
     else:
         assert not run.success and "slid" in run.failure, run.failure
         assert slip > 0.01, slip
+
+
+@pytest.mark.parametrize("plant_name", ["hands", "mujoco"])
+def test_a_threaded_feed_delivers_the_same_estimates_no_sooner(plant_name):
+    """The real-time driver's feed (the C++ vision thread estimates): each estimate is the one
+    the feed computes itself from the same frame, and reaches the sensors no sooner than the
+    latency model says (later when the thread is slower than the plant's clock)."""
+    import time
+
+    from pivotcpp.experiments.sensing import SensingFeed
+    from pivotcpp.sim.plant import make_plant
+
+    cfg = load_config(None, [], overlays=("exp1",))
+    deliveries = {}
+    for threaded in (False, True):
+        with make_plant(plant_name, cfg) as plant:
+            s = plant.reset()
+            feed = SensingFeed(plant, cfg, threaded=threaded)
+            got = deliveries[threaded] = {}
+            try:
+                feed.capture(s["t"], immediate=True)
+                for _ in range(40):  # 0.4 s at rest, held: six frame sets at 15 Hz
+                    s = plant.step(plant.command_following_box(s["box_position"],
+                                                               s["box_quaternion"]))
+                    if threaded:
+                        time.sleep(0.002)  # the thread works on the other core meanwhile
+                    feed.capture(s["t"])
+                    e = feed.current
+                    if e is not None and e.timestamp_s not in got:
+                        got[e.timestamp_s] = (s["t"], np.asarray(e.position).copy())
+            finally:
+                feed.close()
+    sync, thread = deliveries[False], deliveries[True]
+    assert len(sync) >= 6 and len(thread) >= 5
+    assert set(thread) <= set(sync)  # frames of the same times ...
+    for t_frame, (arrived, position) in thread.items():
+        assert arrived >= sync[t_frame][0] - 1e-9  # ... no sooner than the latency model
+        assert arrived >= t_frame + cfg["sensing.vision_latency_s"] - 1e-9 or t_frame == 0.0
+        assert np.allclose(position, sync[t_frame][1], atol=1e-9)  # ... the same estimate

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
+from contextlib import ExitStack, closing
 
 import numpy as np
 
@@ -142,17 +143,21 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
     thread has stopped, the record reads its controller's walker (steps, mode switches, causes).
     RunRecord.realtime holds the timing.
 
-    With the cameras (``sensing.enabled``), each period renders and estimates in the driver
-    when a frame is due (SensingFeed, as in lockstep: the same latency model, in plant time)
-    before its sensors go to the thread; that work is part of the period's, so a frame set
-    that costs more than a period makes it late. RunRecord.sensing holds the frames' cost."""
+    With the cameras (``sensing.enabled``), the period in which a frame is due renders it in
+    the driver and hands it to the C++ vision thread, which estimates it on the other core
+    (SensingFeed(threaded=True)); its estimate reaches the sensors at the latency model's time
+    (as in lockstep, plant time) or when the thread has it, whichever is later. The rendering
+    is part of the period's work, so a frame set that costs more than the period's slack makes
+    it late. RunRecord.sensing holds the frames' cost."""
     check_fault_config(config, realtime=True)
-    with make_plant(plant_name, config) as plant:
+    with ExitStack() as stack:
+        plant = stack.enter_context(make_plant(plant_name, config))
         walk = _Walk(config, plant, name, policy, video)
         channel, sensors, t0 = walk.channel, walk.sensors, walk.t0
         feed = None
-        if config["sensing.enabled"]:
-            feed = SensingFeed(plant, config, channel)
+        if config["sensing.enabled"]:  # estimated in the vision thread, off the period
+            feed = stack.enter_context(closing(SensingFeed(plant, config, channel,
+                                                           threaded=True)))
             feed.capture(t0, immediate=True)
         seen = channel.sensors if channel.enabled else (lambda s: s)
 

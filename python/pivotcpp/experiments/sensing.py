@@ -25,6 +25,10 @@ from .sensor_models import FrameLatency, perturbed_camera
 
 __all__ = ["SensingFeed", "plant_and_believed_cameras"]
 
+# The vision thread's period when threaded: it looks for a new frame set this often (an idle
+# look costs microseconds), so an estimate is picked up within it.
+_THREAD_PERIOD_S = 0.002
+
 
 def plant_and_believed_cameras(plant, config: Mapping) -> tuple[dict, list]:
     """The plant's cameras as it renders them (name → ``vision.CameraModel``) and, in the same
@@ -39,9 +43,14 @@ def plant_and_believed_cameras(plant, config: Mapping) -> tuple[dict, list]:
 
 
 class SensingFeed:
-    """Cameras → AprilTag estimate → the controller's sensor dict, for one plant."""
+    """Cameras → AprilTag estimate → the controller's sensor dict, for one plant.
 
-    def __init__(self, plant, config: Mapping, channel=None):
+    ``threaded``: the frames are estimated in the C++ vision thread (``vision.VisionThread``,
+    the other core) instead of in ``capture``; each estimate is delivered at the latency model's
+    time or when the thread has it, whichever is later (a real-time run: the driver's period
+    then holds the rendering only). ``close()`` stops the thread."""
+
+    def __init__(self, plant, config: Mapping, channel=None, threaded: bool = False):
         self.plant = plant
         self.channel = channel  # pivotcpp.experiments.faults.SensorChannel: image faults, noise
         cfg = plant.config
@@ -56,10 +65,23 @@ class SensingFeed:
         self.frames = 0
         self.invalid = 0
         self.detect_s: list[float] = []
+        self.thread = None
+        self._written: deque = deque()  # frame times written to the thread, not yet estimated
+        if threaded:
+            self.thread = vision.VisionThread(
+                layout, believed, period_s=_THREAD_PERIOD_S, max_age_s=1.0,
+                width=cfg.camera_width, height=cfg.camera_height,
+                settings=settings.estimator_settings(config)).start()
+
+    def close(self) -> None:
+        """Stops the vision thread, if any (idempotent)."""
+        if self.thread is not None:
+            self.thread.stop()
 
     def capture(self, t: float, immediate: bool = False) -> None:
         """Renders and estimates if a frame is due at plant time ``t``; delivers every estimate
-        whose latency has passed (``immediate``: this one at once, e.g. at the start)."""
+        whose latency has passed (``immediate``: this one at once, e.g. at the start, estimated
+        here even when threaded)."""
         if self.plant.frames_due(t):
             images = self.plant.render_cameras()
             if self.channel is not None and self.channel.enabled:
@@ -68,12 +90,29 @@ class SensingFeed:
                 images = self.channel.images(t, images, self.cameras, pose)
             if images is None:  # a camera dropout: no frame at all
                 return self._deliver(t)
-            estimate = self.estimator.estimate([images[n] for n in self.names], float(t))
-            self.frames += 1
-            self.invalid += not estimate.valid
-            self.detect_s.append(float(estimate.total_time_s))
-            self._pending.append((t if immediate else self.latency.arrival(t), estimate))
+            frame = [images[n] for n in self.names]
+            if self.thread is None or immediate:
+                self._estimated(self.estimator.estimate(frame, float(t)), t, immediate)
+            else:
+                self.thread.write_frames(frame, float(t))
+                self._written.append(float(t))
+        if self.thread is not None:
+            reading = self.thread.read(float(t))
+            if reading.fresh:
+                e = reading.estimate
+                while self._written and self._written[0] < e.timestamp_s - 1e-9:
+                    self._written.popleft()  # overwritten before the thread took it: dropped
+                if self._written:
+                    self._written.popleft()
+                self._estimated(e, float(e.timestamp_s), False, now=t)
         self._deliver(t)
+
+    def _estimated(self, estimate, t_frame: float, immediate: bool, now: float | None = None):
+        self.frames += 1
+        self.invalid += not estimate.valid
+        self.detect_s.append(float(estimate.total_time_s))
+        arrival = t_frame if immediate else self.latency.arrival(t_frame)
+        self._pending.append((arrival if now is None else max(arrival, now), estimate))
 
     def _deliver(self, t: float) -> None:
         while self._pending and self._pending[0][0] <= t + 1e-9:
