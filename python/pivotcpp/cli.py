@@ -371,6 +371,8 @@ def _bench(args) -> int:
     from . import bench
 
     _check_outputs(args)
+    if args.kind in ("plant", "vision"):
+        _import_pybullet_quietly()  # the plants import it: an error stays the only stderr line
     if args.kind == "plant":
         from .bench import plant
 
