@@ -105,6 +105,9 @@ void bind_runtime(py::module_& m) {
       .def_readwrite("ball_radius_m", &ControllerSettings::ball_radius_m)
       .def_readwrite("min_squeeze_n", &ControllerSettings::min_squeeze_n)
       .def_readwrite("normal_hold_band_m", &ControllerSettings::normal_hold_band_m)
+      .def_readwrite("velocity_from_mpc_output", &ControllerSettings::velocity_from_mpc_output,
+                     "the hands' feed-forward velocity from the MPC's output equation (True) or "
+                     "the reference's angular velocity (False)")
       .def_readwrite("mpc", &ControllerSettings::mpc)
       .def_readwrite("graph", &ControllerSettings::graph)
       .def_readwrite("impedance", &ControllerSettings::impedance)

@@ -96,6 +96,10 @@ SCHEMA: dict[str, Key] = {
     "hands.normal_hold_band": Key("float", "the controller's normal targets hold the box "
                                   "across the grip beyond this error both hands share (within "
                                   "it: force control along the normal)", "m", ge=0.0),
+    "hands.velocity": Key("str", "the hands' feed-forward velocity along the faces: the "
+                          "reference's angular velocity about the measured pivot, or the MPC's "
+                          "output equation (its predicted motion over the first period; the "
+                          "reference's when the QP fails)", choices=("reference", "mpc_output")),
     # The hands plant's ball drive (pivotcpp.sim.hands; docs/plant.md): the plant, not the
     # controller.
     "hands.ball_mass": Key("float", "hands plant: mass of each ball (light: its inertia eats "

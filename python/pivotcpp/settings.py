@@ -51,6 +51,7 @@ def controller_settings(config: Mapping, policy: str | None = None,
     s.ball_radius_m = float(config["hands.ball_radius"])
     s.min_squeeze_n = float(config["hands.min_squeeze_n"])
     s.normal_hold_band_m = float(config["hands.normal_hold_band"])
+    s.velocity_from_mpc_output = config["hands.velocity"] == "mpc_output"
     s.period_s = float(config["sim.control_period_s"])
     imp = s.impedance
     imp.mass = np.full(3, float(config["impedance.mass"]))

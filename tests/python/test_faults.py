@@ -157,6 +157,30 @@ def test_a_dropout_gives_no_frames_and_image_noise_has_its_spread(camera_frames)
     assert out[name].dtype == np.uint8 and out[name].shape == images[name].shape
 
 
+def test_image_noise_goes_on_the_rendered_window_only(camera_frames):
+    # camera.render_window: the plant renders the box's window, the rest is flat grey with
+    # nothing to read; the noise goes where the pixels are, and a camera that rendered nothing
+    # gets none
+    cfg, images, cams, pose = camera_frames
+    channel = SensorChannel(load_config(None, ["noise.image_std=4", "sensing.enabled=true"]))
+    first, second = list(images)[:2]
+    h, w = images[first].shape[:2]
+    window = (w // 4, h // 3, w // 2, h // 3)
+    out = channel.images(0.0, images, cams, pose,
+                         windows={first: window, second: (0, 0, 0, 0)})
+    c0, r0, ww, hh = window
+    inside = np.zeros((h, w), bool)
+    inside[r0:r0 + hh, c0:c0 + ww] = True
+    diff = out[first].astype(float) - images[first].astype(float)
+    assert (diff[~inside] == 0).all()
+    mid = inside[..., None] & (images[first] > 20) & (images[first] < 235)
+    assert abs(diff[mid].std() - 4.0) < 0.3 and abs(diff[mid].mean()) < 0.2
+    assert np.array_equal(out[second], images[second])
+    third = [n for n in images if n not in (first, second)]
+    for name in third:  # no window given: the whole image
+        assert (out[name].astype(int) != images[name].astype(int)).mean() > 0.5
+
+
 # ---------------------------------------------------------------------------- the controller
 def test_the_qp_iteration_cap_can_be_changed_but_not_to_zero():
     ctrl = runtime.Controller(runtime.ControllerSettings())

@@ -114,3 +114,32 @@ def test_render_window_off_renders_the_whole_image(plant_name):
         images = plant.render_cameras()
         for name in plant.camera_views():
             assert np.array_equal(images[name], plant.render(WIDTH, HEIGHT, name))
+
+
+def test_a_staged_frame_set_is_the_state_of_its_time_rendered_later():
+    # stage_cameras() keeps the state now; render_staged() draws it one camera per call while
+    # the plant goes on (the real-time driver renders one camera per period this way); the
+    # robot plant inherits it
+    with make_plant("mujoco", _config("mujoco")) as plant:
+        s = plant.reset()
+        weight = plant.config.box_mass * plant.config.sim_gravity / 2
+        # the balls lift the box 1 cm, carrying its weight: the scene moves
+        command = plant.command_following_box(s["box_position"] + [0.0, 0.0, 0.01],
+                                              s["box_quaternion"], squeeze_n=30.0,
+                                              extra_force={i: np.array([0.0, 0.0, weight])
+                                                           for i in (1, 2)})
+        for _ in range(3):
+            s = plant.step(command)
+        now = plant.render_cameras()
+        assert plant.stage_cameras() == list(plant.camera_views())
+        assert not plant.frames_due()  # the frame is served, as by render_cameras()
+        later = {}
+        while (staged := plant.render_staged()) is not None:
+            later[staged[0]] = staged[1]
+            for _ in range(3):
+                s = plant.step(command)
+        assert list(later) == list(plant.camera_views())
+        moved = plant.render_cameras()
+        for name in later:
+            assert np.array_equal(later[name], now[name])
+        assert any(not np.array_equal(moved[n], now[n]) for n in now)

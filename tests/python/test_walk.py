@@ -114,3 +114,45 @@ def test_seeds_walk_in_worker_processes_each_with_its_own_sensor_draws(tmp_path)
     n = min(len(a), len(b))
     assert n > 50 and not np.array_equal(a[:n], b[:n])  # the plant differs through the loop
     assert "Success over 2 seeds: 2/2" in result.summary
+
+
+def test_the_mpc_output_equation_gives_the_hands_the_predicted_motion():
+    """hands.velocity = "mpc_output": the hands' feed-forward velocity is the MPC's predicted
+    motion, not the reference's. Two controllers, differing in that key alone, ticked on the
+    same sensors (a DS step walked by the first): through the lift and the swing they point
+    the same way, and differ where the prediction corrects the reference."""
+    from pivotcpp import graph, runtime
+    from pivotcpp.settings import controller_settings
+    from pivotcpp.sim.plant import make_plant
+
+    base = load_config(overrides=["walk.steps=1", "sensing.enabled=false"])
+    output = load_config(overrides=["walk.steps=1", "sensing.enabled=false",
+                                    "hands.velocity=mpc_output"])
+    assert not controller_settings(base, "ds").velocity_from_mpc_output
+    assert controller_settings(output, "ds").velocity_from_mpc_output
+    with make_plant("hands", base) as plant:
+        s = plant.reset()
+        walker, other = (runtime.Controller(controller_settings(c, "ds")) for c in (base, output))
+        for ctrl in (walker, other):
+            ctrl.start(s, graph.WalkTarget(1, 0.0))
+        pairs = []
+        for _ in range(120):  # 1.2 s: the lift and the swing
+            a, b = walker.tick(s), other.tick(s)
+            pairs.append((np.asarray(a["hand1_velocity"]), np.asarray(b["hand1_velocity"])))
+            s = plant.step(a)
+    ref, out = (np.array(v) for v in zip(*pairs, strict=True))
+    moving = np.linalg.norm(ref, axis=1) > 0.01  # m/s
+    assert moving.sum() > 20
+    cos = np.sum(ref[moving] * out[moving], axis=1) / (
+        np.linalg.norm(ref[moving], axis=1) * np.linalg.norm(out[moving], axis=1))
+    assert np.median(cos) > 0.9  # the same motion ...
+    assert np.abs(out[moving] - ref[moving]).max() > 1e-3  # ... not the same numbers
+
+
+@pytest.mark.parametrize("plant", ENGINES)
+@pytest.mark.parametrize("policy", ["ds", "qs"])
+def test_two_steps_walk_on_the_mpc_output_equation(policy, plant):
+    run = _walk(policy, "hands.velocity=mpc_output", plant=plant)
+    assert run.success, run.failure
+    for step in run.steps:
+        assert abs(step.advance_m - STEP) <= 0.005, step

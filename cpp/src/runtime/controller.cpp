@@ -373,8 +373,11 @@ void Controller::hand_commands(const Sensors& s, const Eigen::Matrix3d& R,
     const double band = settings_.normal_hold_band_m;
     const double beyond = shared > band ? shared - band : (shared < -band ? shared + band : 0.0);
     hand.position = tangent * (target + offset) + (n.dot(s.hand_position[i]) + beyond) * n;
-    hand.velocity = omega_ref_world.cross(target - anchor_world_) +
-                    tangent * impedance_[i].offset_rate();
+    const Eigen::Vector3d feed_forward =
+        settings_.velocity_from_mpc_output && !qp_failing_
+            ? Eigen::Vector3d(i == 0 ? mpc_.hand1_velocity() : mpc_.hand2_velocity())
+            : Eigen::Vector3d(omega_ref_world.cross(target - anchor_world_));
+    hand.velocity = feed_forward + tangent * impedance_[i].offset_rate();
     // The balls turn with the box. With the plant's truth: its measured orientation. In sensing
     // mode the estimate is carried by the hands themselves, so aiming them at it would feed the
     // hands' own rotation back (a camera error turns into a steady spin): they turn with the

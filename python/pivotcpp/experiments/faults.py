@@ -138,11 +138,14 @@ class SensorChannel:
 
     # ---------------------------------------------------------------- cameras
     def images(self, t: float, images: Mapping, cameras: Mapping | None = None,
-               box_pose=None):
+               box_pose=None, windows: Mapping | None = None):
         """The frames the estimator gets: None during a camera dropout (no frame at all), else
         the images with the occluded tag painted over and noise added. cameras: name →
         pivotcpp.vision.CameraModel (``K``, ``T_camera_world``) and box_pose (position, 3×3 R,
-        the plant's truth: the occluder is in the scene) are needed for the occlusion."""
+        the plant's truth: the occluder is in the scene) are needed for the occlusion.
+        windows: name → (column, row, w, h) the plant rendered (``plant.last_windows``); the
+        noise goes on those pixels only, the flat grey around them carries nothing to read
+        (None: the whole images)."""
         if self.dropout.active(t):
             self._begin("camera_dropout", t, self.dropout.duration)
             self.dropped_frames += 1
@@ -156,8 +159,16 @@ class SensorChannel:
                 out[name] = _paint_over(out[name], world, cam)
         if self.image_std > 0:
             for name, img in out.items():
-                noisy = img.astype(np.float32) + self.rng.normal(0.0, self.image_std, img.shape)
-                out[name] = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+                c0, r0, w, h = (windows or {}).get(name, (0, 0, img.shape[1], img.shape[0]))
+                if w * h == 0:
+                    continue
+                noisy = self.rng.standard_normal((h, w) + img.shape[2:], dtype=np.float32)
+                noisy *= self.image_std
+                noisy += img[r0:r0 + h, c0:c0 + w]
+                np.rint(noisy, out=noisy)
+                np.clip(noisy, 0, 255, out=noisy)
+                out[name] = img.copy()
+                out[name][r0:r0 + h, c0:c0 + w] = noisy
         return out
 
     # ---------------------------------------------------------------- controller

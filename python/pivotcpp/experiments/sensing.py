@@ -48,7 +48,10 @@ class SensingFeed:
     ``threaded``: the frames are estimated in the C++ vision thread (``vision.VisionThread``,
     the other core) instead of in ``capture``; each estimate is delivered at the latency model's
     time or when the thread has it, whichever is later (a real-time run: the driver's period
-    then holds the rendering only). ``close()`` stops the thread."""
+    then holds the rendering only). A threaded feed on a plant that can stage a frame set
+    (``stage_cameras``/``render_staged``: the mujoco plants) renders one camera per capture from
+    the state of the frame's time, so that no period carries a whole set. ``close()`` stops the
+    thread."""
 
     def __init__(self, plant, config: Mapping, channel=None, threaded: bool = False):
         self.plant = plant
@@ -67,6 +70,8 @@ class SensingFeed:
         self.detect_s: list[float] = []
         self.thread = None
         self._written: deque = deque()  # frame times written to the thread, not yet estimated
+        self._staging = None  # (frame time, truth pose, {name: image}) of a staged frame set
+        self.staged = threaded and callable(getattr(plant, "stage_cameras", None))
         if threaded:
             self.thread = vision.VisionThread(
                 layout, believed, period_s=_THREAD_PERIOD_S, max_age_s=1.0,
@@ -82,20 +87,12 @@ class SensingFeed:
         """Renders and estimates if a frame is due at plant time ``t``; delivers every estimate
         whose latency has passed (``immediate``: this one at once, e.g. at the start, estimated
         here even when threaded)."""
-        if self.plant.frames_due(t):
+        if self.staged and not immediate:
+            self._render_staged(t)
+        elif self.plant.frames_due(t):
             images = self.plant.render_cameras()
-            if self.channel is not None and self.channel.enabled:
-                truth = self.plant.measure()
-                pose = (truth["box_position"], _rotation(truth["box_quaternion"]))
-                images = self.channel.images(t, images, self.cameras, pose)
-            if images is None:  # a camera dropout: no frame at all
-                return self._deliver(t)
-            frame = [images[n] for n in self.names]
-            if self.thread is None or immediate:
-                self._estimated(self.estimator.estimate(frame, float(t)), t, immediate)
-            else:
-                self.thread.write_frames(frame, float(t))
-                self._written.append(float(t))
+            self._frame_set(t, images, self._truth_pose(), immediate,
+                            getattr(self.plant, "last_windows", None))
         if self.thread is not None:
             reading = self.thread.read(float(t))
             if reading.fresh:
@@ -106,6 +103,46 @@ class SensingFeed:
                     self._written.popleft()
                 self._estimated(e, float(e.timestamp_s), False, now=t)
         self._deliver(t)
+
+    def _truth_pose(self):
+        """The box's true pose now (the fault channel's occlusion masks need it), or None."""
+        if self.channel is None or not self.channel.enabled:
+            return None
+        truth = self.plant.measure()
+        return truth["box_position"], _rotation(truth["box_quaternion"])
+
+    def _render_staged(self, t: float) -> None:
+        """One camera of the staged frame set per call; a new set is staged when the last one
+        is complete and a frame is due."""
+        if self._staging is None and self.plant.frames_due(t):
+            self.plant.stage_cameras()
+            self._staging = (float(t), self._truth_pose(), {}, dict(self.plant.last_windows))
+        if self._staging is None:
+            return
+        t_frame, pose, images, windows = self._staging
+        staged = self.plant.render_staged()
+        if staged is None:  # the model was rebuilt under it (a bottle): the set is lost
+            self._staging = None
+            return
+        images[staged[0]] = staged[1]
+        if len(images) == len(self.names):
+            self._staging = None
+            self._frame_set(t_frame, images, pose, False, windows)
+
+    def _frame_set(self, t: float, images: dict, pose, immediate: bool,
+                   windows=None) -> None:
+        """A rendered frame set of time ``t`` (``windows``: the pixels the plant rendered):
+        through the fault channel, then estimated (here, or in the thread)."""
+        if pose is not None:
+            images = self.channel.images(t, images, self.cameras, pose, windows)
+        if images is None:  # a camera dropout: no frame at all
+            return
+        frame = [images[n] for n in self.names]
+        if self.thread is None or immediate:
+            self._estimated(self.estimator.estimate(frame, float(t)), t, immediate)
+        else:
+            self.thread.write_frames(frame, float(t))
+            self._written.append(float(t))
 
     def _estimated(self, estimate, t_frame: float, immediate: bool, now: float | None = None):
         self.frames += 1

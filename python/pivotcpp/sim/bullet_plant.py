@@ -77,6 +77,12 @@ class BulletPlant(ClosingPlant):
     def last_frame_t(self):
         return self.world.last_frame_t
 
+    @property
+    def last_windows(self) -> dict:
+        """name → (column, row, w, h) each camera rendered at the last render_cameras() (the
+        whole image without camera.render_window; NO_WINDOW: the box out of view)."""
+        return self.world.last_windows
+
     def close(self) -> None:
         world = getattr(self, "world", None)
         if world is not None:

@@ -49,7 +49,15 @@ from .plant import ClosingPlant
 from .rotation import (
     quat_to_matrix,
 )
-from .world import _TIME_EPS_S, _pixels, blank_image, box_corners, box_truth, push_entry
+from .world import (
+    _TIME_EPS_S,
+    NO_WINDOW,
+    _pixels,
+    blank_image,
+    box_corners,
+    box_truth,
+    push_entry,
+)
 
 __all__ = ["MujocoCamera", "MujocoHandsPlant", "coulomb_slide", "mjcf"]
 
@@ -79,6 +87,8 @@ class MujocoHandsPlant(ClosingPlant):
         self._pushes: list = []  # [force, world point or None, steps left, body point or None]
         self._next_frame = 0
         self.last_frame_t = None
+        self._staged, self._frame_data, self._staged_windows = [], None, {}
+        self.last_windows: dict = {}  # name -> the window each camera rendered (last frame set)
         self._q_cmd_prev: dict = {}
         self._forces = {i: np.zeros(3) for i in HANDS}
         self._contacts = {i: False for i in HANDS}
@@ -107,6 +117,8 @@ class MujocoHandsPlant(ClosingPlant):
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers = {}
+        self._staged = []  # a staged frame set does not survive a new model (a bottle's)
+        self._frame_data = None
 
     def _find_hands(self, model) -> None:
         """The bodies and geoms of the two balls (hand 1, hand 2)."""
@@ -387,7 +399,8 @@ class MujocoHandsPlant(ClosingPlant):
     def camera_extrinsics(self, camera: str | None = None) -> np.ndarray:
         return self._views[self._camera_name(camera)].world_to_opencv()
 
-    def _image(self, width, height, camera, segmentation=False, window=None) -> np.ndarray:
+    def _image(self, width, height, camera, segmentation=False, window=None,
+               data=None) -> np.ndarray:
         self._require_built()
         width = self.config.camera_width if width is None else _pixels("width", width)
         height = self.config.camera_height if height is None else _pixels("height", height)
@@ -409,11 +422,13 @@ class MujocoHandsPlant(ClosingPlant):
                     "or export MUJOCO_GL=egl) and the Debian packages libegl1 and "
                     "libgl1-mesa-dri (tools/apt-packages.txt)") from exc
         renderer = self._renderers[key]
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_camlight(self.model, self.data)
+        if data is None:  # a staged snapshot has its kinematics already
+            data = self.data
+            mujoco.mj_kinematics(self.model, data)
+            mujoco.mj_camlight(self.model, data)
         if segmentation:
             renderer.enable_segmentation_rendering()
-        renderer.update_scene(self.data, camera=self._camera_name(camera))
+        renderer.update_scene(data, camera=self._camera_name(camera))
         if (window is not None and not segmentation
                 and tuple(window) != (0, 0, width, height)):
             return _render_window(renderer, window, width, height)
@@ -440,18 +455,57 @@ class MujocoHandsPlant(ClosingPlant):
     def render_cameras(self) -> dict:
         """{name: (H, W, 3) uint8} from the three cameras, of the state now."""
         images = {}
-        for name, view in self._views.items():
-            if not self.config.camera_render_window:
-                images[name] = self._image(None, None, name)
-                continue
-            window = view.window(box_corners(self.box_state(), self.config),
-                                 self.config.camera_width, self.config.camera_height)
-            images[name] = (blank_image(self.config) if window is None
+        self.last_windows = self._windows(box_corners(self.box_state(), self.config))
+        for name, window in self.last_windows.items():
+            images[name] = (blank_image(self.config) if window == NO_WINDOW
                             else self._image(None, None, name, window=window))
+        self._frame_served()
+        return images
+
+    def _windows(self, corners) -> dict:
+        """name → the window each camera renders for a box with these corners (the whole image
+        without camera.render_window; NO_WINDOW: out of view)."""
+        cfg = self.config
+        whole = (0, 0, cfg.camera_width, cfg.camera_height)
+        if not cfg.camera_render_window:
+            return {name: whole for name in self._views}
+        return {name: view.window(corners, cfg.camera_width, cfg.camera_height) or NO_WINDOW
+                for name, view in self._views.items()}
+
+    def _frame_served(self) -> None:
         self._next_frame = int(math.floor(self._t * self.config.camera_rate_hz
                                           + _TIME_EPS_S)) + 1
         self.last_frame_t = self._t
-        return images
+
+    def stage_cameras(self) -> list:
+        """A frame set of the state now, to be rendered one camera at a time later
+        (render_staged), as three hardware-triggered cameras expose together and deliver one
+        after another: the state is copied (a snapshot of MuJoCo's data, microseconds) and the
+        frame marked served as render_cameras() does. Returns the cameras' names, in the order
+        render_staged() gives them."""
+        self._require_built()
+        if self._frame_data is None:
+            self._frame_data = mujoco.MjData(self.model)
+        mujoco.mj_copyData(self._frame_data, self.model, self.data)
+        mujoco.mj_kinematics(self.model, self._frame_data)
+        mujoco.mj_camlight(self.model, self._frame_data)
+        self._staged_windows = self._windows(box_corners(self.box_state(), self.config))
+        self.last_windows = dict(self._staged_windows)
+        self._staged = list(self._views)
+        self._frame_served()
+        return list(self._staged)
+
+    def render_staged(self):
+        """(name, (H, W, 3) uint8) of the next camera of the staged frame set, rendered from its
+        snapshot (camera.render_window as render_cameras()); None when none is left, or when the
+        model was rebuilt since (a bottle appeared: that frame set is lost)."""
+        if not self._staged:
+            return None
+        name = self._staged.pop(0)
+        window = self._staged_windows[name]
+        if window == NO_WINDOW:
+            return name, blank_image(self.config)
+        return name, self._image(None, None, name, window=window, data=self._frame_data)
 
     # ------------------------------------------------------------------ checks
     def _require_built(self):

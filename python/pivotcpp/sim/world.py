@@ -71,6 +71,10 @@ def box_corners(state, config: PlantConfig) -> np.ndarray:
     return np.asarray(pos, float) + box_vertices_body(config.box_size) @ quat_to_matrix(quat).T
 
 
+# The window of a camera that rendered nothing (the box out of view): no pixel to read.
+NO_WINDOW = (0, 0, 0, 0)
+
+
 def blank_image(config: PlantConfig) -> np.ndarray:
     """A camera image with nothing rendered (the box out of view): WINDOW_FILL grey."""
     return np.full((config.camera_height, config.camera_width, 3), WINDOW_FILL, np.uint8)
@@ -148,6 +152,7 @@ class BulletWorld:
         self._pushes = []  # [force (3), world point or None, physics steps left, body point]
         self._next_frame = 0  # index k of the next camera frame (due at k / camera.rate_hz)
         self.last_frame_t = None  # plant time of the last render_cameras()
+        self.last_windows: dict = {}  # name -> the window each camera rendered then
 
     @property
     def connected(self) -> bool:
@@ -391,11 +396,14 @@ class BulletWorld:
         """{name: (H, W, 3) uint8} from the three cameras at ``camera.width`` × ``height``, of
         the state at plant time ``t`` (now); every frame due so far is served (frames missed
         between two calls are skipped, not queued)."""
-        images = {}
+        images, cfg = {}, self.config
+        self.last_windows = {}
         for name, cam in self.camera_views().items():
-            window = self.box_window(cam) if self.config.camera_render_window else None
-            if self.config.camera_render_window and window is None:
-                images[name] = blank_image(self.config)
+            window = (self.box_window(cam) if cfg.camera_render_window
+                      else (0, 0, cfg.camera_width, cfg.camera_height))
+            self.last_windows[name] = window or NO_WINDOW
+            if window is None:
+                images[name] = blank_image(cfg)
             else:
                 images[name] = self.camera_image(None, None, cam, window)[0][:, :, :3].copy()
         self._next_frame = int(math.floor(t * self.config.camera_rate_hz + _TIME_EPS_S)) + 1

@@ -198,6 +198,11 @@ struct ControllerSettings {
   /// the MPC assumes (the largest shared error of an undisturbed walk is 1.44 mm, DS;
   /// docs/plant.md, "The ball drive").
   double normal_hold_band_m = 0.0015;
+  /// The hands' feed-forward velocity along the faces: false, the reference's (ω_ref × the
+  /// hand's lever about the measured pivot); true, the MPC's output equation (its predicted
+  /// motion over the first period, Y = C_out X, docs/math.md M9), the reference's when the QP
+  /// did not solve.
+  bool velocity_from_mpc_output = false;
   mpc::Settings mpc{};
   graph::Settings graph{};
   control::ImpedanceGains impedance{};
