@@ -143,12 +143,9 @@ def run_walk_realtime(config: Mapping, plant_name: str, name: str, policy: str, 
     thread has stopped, the record reads its controller's walker (steps, mode switches, causes).
     RunRecord.realtime holds the timing.
 
-    With the cameras (``sensing.enabled``), the period in which a frame is due renders it in
-    the driver and hands it to the C++ vision thread, which estimates it on the other core
-    (SensingFeed(threaded=True)); its estimate reaches the sensors at the latency model's time
-    (as in lockstep, plant time) or when the thread has it, whichever is later. The rendering
-    is part of the period's work, so a frame set that costs more than the period's slack makes
-    it late. RunRecord.sensing holds the frames' cost."""
+    With the cameras, a due frame is rendered in the period (one camera per period on the
+    mujoco plants) and estimated in the C++ vision thread (SensingFeed(threaded=True); docs/
+    realtime.md); the rendering can make a period late. RunRecord.sensing as in lockstep."""
     check_fault_config(config, realtime=True)
     with ExitStack() as stack:
         plant = stack.enter_context(make_plant(plant_name, config))
