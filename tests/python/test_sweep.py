@@ -475,6 +475,12 @@ def test_the_wide_draw_is_deterministic_and_stays_where_it_can_happen():
     # On the robot the walk stays where its arms reach: a start yaw within its limit, fewer
     # steps; the rest of the draw is the hands plant's.
     limit, robot_steps = sweep_wide.PLANT_REACH["sda5f"]
+    # every registered plant has its reach, the robot's the same in both engines
+    from pivotcpp.sim.plant import PLANTS, plant_overlays
+    assert set(sweep_wide.PLANT_REACH) == set(PLANTS)
+    for name in PLANTS:
+        robot_plant = "sda5f" in plant_overlays(name)
+        assert (sweep_wide.PLANT_REACH[name] == sweep_wide.PLANT_REACH["sda5f"]) == robot_plant
     robot = [sweep.draw_trial(5, i, cfg, "wide", "sda5f") for i in range(200)]
     yaws = [d["overrides"]["box.initial_yaw_deg"] for d in robot]
     assert max(map(abs, yaws)) <= limit and max(map(abs, yaws)) > 0.9 * limit

@@ -88,10 +88,12 @@ STEPS = (2, 3, 4, 5, 6)
 # SDA5F stands in front of the box (sda5f.base_position) and grasps its side faces, so a box
 # turned further than this, or walked further towards the pedestal, is out of its arms' reach
 # (the plant refuses it at the start: "cannot reach the box's grasp"). The start_yaw_deg draw
-# is scaled to the plant's limit; the balls of the hands plant reach anywhere.
+# is scaled to the plant's limit; the balls of the hands plants reach anywhere. The robot is the
+# same in both engines, and so is its reach.
+_ROBOT_REACH = (15.0, (2, 3, 4))
 PLANT_REACH: dict[str, tuple[float, tuple[int, ...]]] = {
-    "hands": (180.0, STEPS),
-    "sda5f": (15.0, (2, 3, 4)),
+    "hands": (180.0, STEPS), "mujoco": (180.0, STEPS),
+    "sda5f": _ROBOT_REACH, "mujoco-sda5f": _ROBOT_REACH,
 }
 # The variables plotted against success: (name in the draw record, label, trials it applies to,
 # plot range).
@@ -165,8 +167,11 @@ def draw_wide(rng: np.random.Generator, nominal: Mapping[str, Any],
     """One wide trial from ``rng`` (seeded by (seed, index)): {"draw": the record,
     "overrides": the configuration keys}. ``nominal``: the configuration whose sensor defaults
     the scales multiply and whose graph durations time the walk; ``plant``: whose reach bounds
-    the start yaw and the steps (PLANT_REACH; a plant not listed gets the hands plant's)."""
-    max_yaw, steps_drawn = PLANT_REACH.get(plant, PLANT_REACH["hands"])
+    the start yaw and the steps (PLANT_REACH)."""
+    if plant not in PLANT_REACH:
+        raise ValueError(f"sweep: no reach is known for plant {plant!r} (known: "
+                         f"{', '.join(PLANT_REACH)}); add it to sweep_wide.PLANT_REACH")
+    max_yaw, steps_drawn = PLANT_REACH[plant]
     kind = "bottle" if rng.random() < 0.5 else "push"
     u = rng.random(len(WIDE_VARIABLES))
     if horizontal:
