@@ -186,10 +186,10 @@ def test_realtime_walk_with_the_cameras_succeeds_on_their_estimate(plant):
     assert [(s.mode, s.pivot) for s in run.steps] == [("DS", "right"), ("DS", "left")]
     rt, sensing = run.realtime, run.sensing
     _assert_paced_by_the_wall_clock(rt)
-    # one frame set at every frame time of the walk (k / camera.rate_hz, k = 0 ... ), each
-    # estimated from its tags
+    # a frame set at the walk's frame times (k / camera.rate_hz, k = 0 ...), each estimated
+    # from its tags; the vision thread may drop a set a newer one overwrote before it took it
     frame_times = int(np.floor(rt["sim_s"] * config["camera.rate_hz"] + 1e-9)) + 1
-    assert sensing["frames"] == pytest.approx(frame_times, abs=1)
+    assert 0.8 * frame_times <= sensing["frames"] <= frame_times + 1
     assert sensing["invalid_frames"] == 0
     assert sensing["wall_s"] == pytest.approx(rt["wall_s"], rel=0.01)
     assert sensing["real_time_factor"] == pytest.approx(rt["real_time_factor"], rel=0.01)

@@ -20,6 +20,17 @@ WINDOW_MARGIN_PX = 8
 WINDOW_FILL = 128
 
 
+def window_frustum(width: int, height: int, window, top: float) -> tuple:
+    """(left, right, bottom, top) on the near plane of the off-axis frustum that shows only
+    ``window`` = (column, row, w, h) of a ``width`` × ``height`` image whose symmetric frustum
+    reaches ``top`` (the near plane's half height; its half width is top · width / height).
+    Row 0 is the image's top."""
+    c0, r0, w, h = window
+    right = top * width / height
+    return (-right + 2 * right * c0 / width, -right + 2 * right * (c0 + w) / width,
+            top - 2 * top * (r0 + h) / height, top - 2 * top * r0 / height)
+
+
 @dataclass(frozen=True)
 class Camera:
     eye: tuple
@@ -40,12 +51,9 @@ class Camera:
         """The projection of ``window`` = (column, row, w, h) of the ``width`` × ``height``
         image alone (an off-axis frustum): a w × h render with it has the full render's pixels
         (column + j, row + i) at (j, i)."""
-        c0, r0, w, h = window
         top = self.near * np.tan(np.radians(self.fov_deg) / 2)
-        right = top * width / height
-        return list(p.computeProjectionMatrix(
-            -right + 2 * right * c0 / width, -right + 2 * right * (c0 + w) / width,
-            top - 2 * top * (r0 + h) / height, top - 2 * top * r0 / height, self.near, self.far))
+        left, right, bottom, top = window_frustum(width, height, window, top)
+        return list(p.computeProjectionMatrix(left, right, bottom, top, self.near, self.far))
 
     def window(self, points_world, width: int, height: int,
                margin: int = WINDOW_MARGIN_PX) -> tuple | None:

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import disturbances as disturbance_kinds
 from .bullet_plant import HANDS, hand_contact_body
-from .camera import WINDOW_FILL, Camera
+from .camera import WINDOW_FILL, Camera, window_frustum
 from .config import PlantConfig, PlantConfigError, resolve_config
 from .hands import ball_wrench, commanded_rates, parse_hand_commands
 from .mujoco_world import (
@@ -54,8 +54,8 @@ from .world import (
     NO_WINDOW,
     _pixels,
     blank_image,
-    box_corners,
     box_truth,
+    camera_windows,
     push_entry,
 )
 
@@ -455,22 +455,12 @@ class MujocoHandsPlant(ClosingPlant):
     def render_cameras(self) -> dict:
         """{name: (H, W, 3) uint8} from the three cameras, of the state now."""
         images = {}
-        self.last_windows = self._windows(box_corners(self.box_state(), self.config))
+        self.last_windows = camera_windows(self._views, self.box_state(), self.config)
         for name, window in self.last_windows.items():
             images[name] = (blank_image(self.config) if window == NO_WINDOW
                             else self._image(None, None, name, window=window))
         self._frame_served()
         return images
-
-    def _windows(self, corners) -> dict:
-        """name → the window each camera renders for a box with these corners (the whole image
-        without camera.render_window; NO_WINDOW: out of view)."""
-        cfg = self.config
-        whole = (0, 0, cfg.camera_width, cfg.camera_height)
-        if not cfg.camera_render_window:
-            return {name: whole for name in self._views}
-        return {name: view.window(corners, cfg.camera_width, cfg.camera_height) or NO_WINDOW
-                for name, view in self._views.items()}
 
     def _frame_served(self) -> None:
         self._next_frame = int(math.floor(self._t * self.config.camera_rate_hz
@@ -489,7 +479,7 @@ class MujocoHandsPlant(ClosingPlant):
         mujoco.mj_copyData(self._frame_data, self.model, self.data)
         mujoco.mj_kinematics(self.model, self._frame_data)
         mujoco.mj_camlight(self.model, self._frame_data)
-        self._staged_windows = self._windows(box_corners(self.box_state(), self.config))
+        self._staged_windows = camera_windows(self._views, self.box_state(), self.config)
         self.last_windows = dict(self._staged_windows)
         self._staged = list(self._views)
         self._frame_served()
@@ -525,12 +515,9 @@ def _render_window(renderer, window, width: int, height: int) -> np.ndarray:
     tests/python/test_vision_window.py checks the pixels against a full render."""
     c0, r0, w, h = window
     for cam in renderer.scene.camera:  # the two eyes of the stereo pair: both the same here
-        top, near_half = cam.frustum_top, cam.frustum_top * width / height
-        left = -near_half + 2 * near_half * c0 / width
-        right = -near_half + 2 * near_half * (c0 + w) / width
+        left, right, bottom, top = window_frustum(width, height, window, cam.frustum_top)
         cam.frustum_center, cam.frustum_width = (left + right) / 2, (right - left) / 2
-        cam.frustum_top = top - 2 * top * r0 / height
-        cam.frustum_bottom = top - 2 * top * (r0 + h) / height
+        cam.frustum_bottom, cam.frustum_top = bottom, top
     rect = mujoco.MjrRect(0, 0, w, h)
     if renderer._gl_context is not None:
         renderer._gl_context.make_current()

@@ -75,6 +75,18 @@ def box_corners(state, config: PlantConfig) -> np.ndarray:
 NO_WINDOW = (0, 0, 0, 0)
 
 
+def camera_windows(views: dict, state, config: PlantConfig) -> dict:
+    """name → the window (column, row, w, h) each camera of ``views`` renders of the box in
+    ``state`` (box_state()): Camera.window of its 8 corners with camera.render_window, else the
+    whole image; NO_WINDOW where the box is out of view. One rule for every plant."""
+    whole = (0, 0, config.camera_width, config.camera_height)
+    if not config.camera_render_window:
+        return {name: whole for name in views}
+    corners = box_corners(state, config)
+    return {name: cam.window(corners, config.camera_width, config.camera_height) or NO_WINDOW
+            for name, cam in views.items()}
+
+
 def blank_image(config: PlantConfig) -> np.ndarray:
     """A camera image with nothing rendered (the box out of view): WINDOW_FILL grey."""
     return np.full((config.camera_height, config.camera_width, 3), WINDOW_FILL, np.uint8)
@@ -380,13 +392,6 @@ class BulletWorld:
         mask[r0:r0 + h, c0:c0 + w] = np.asarray(seg).reshape(h, w)
         return image, mask
 
-    def box_window(self, camera, width=None, height=None):
-        """The pixels of ``camera`` (a Camera) that can show the box now: Camera.window of its
-        8 corners (None: none of it is in view)."""
-        width = self.config.camera_width if width is None else width
-        height = self.config.camera_height if height is None else height
-        return camera.window(box_corners(self.box_state(), self.config), width, height)
-
     def frames_due(self, t: float) -> bool:
         """Whether a camera frame is due at plant time ``t``: frames are due at
         k / ``camera.rate_hz``, k = 0, 1, ..., and a frame stays due until render_cameras()."""
@@ -396,16 +401,12 @@ class BulletWorld:
         """{name: (H, W, 3) uint8} from the three cameras at ``camera.width`` × ``height``, of
         the state at plant time ``t`` (now); every frame due so far is served (frames missed
         between two calls are skipped, not queued)."""
-        images, cfg = {}, self.config
-        self.last_windows = {}
-        for name, cam in self.camera_views().items():
-            window = (self.box_window(cam) if cfg.camera_render_window
-                      else (0, 0, cfg.camera_width, cfg.camera_height))
-            self.last_windows[name] = window or NO_WINDOW
-            if window is None:
-                images[name] = blank_image(cfg)
-            else:
-                images[name] = self.camera_image(None, None, cam, window)[0][:, :, :3].copy()
+        views = self.camera_views()
+        self.last_windows = camera_windows(views, self.box_state(), self.config)
+        images = {}
+        for name, window in self.last_windows.items():
+            images[name] = (blank_image(self.config) if window == NO_WINDOW else
+                            self.camera_image(None, None, views[name], window)[0][:, :, :3].copy())
         self._next_frame = int(math.floor(t * self.config.camera_rate_hz + _TIME_EPS_S)) + 1
         self.last_frame_t = t
         return images
